@@ -1,0 +1,1 @@
+"""Pipelines that join the stages: live run, replay of a recording, the demo."""
