@@ -1,7 +1,7 @@
 """The ``aim-mav`` command: thin verbs over the library.
 
 Each verb lives in a module ``cmd_<verb>.py`` of the stage it belongs to (pipelines that
-join several stages, such as ``run``, ``replay`` and ``demo``, in ``aim_mav.runtime``),
+join several stages, such as ``run``, ``track``, ``replay`` and ``demo``, in ``aim_mav.runtime``),
 as two functions:
 ``add_arguments(parser)`` and ``run(args) -> int``. Only the module of the verb being
 run is imported, so ``aim-mav --help`` stays fast and a verb's heavy dependencies
@@ -28,7 +28,7 @@ VERBS: dict[str, tuple[str, str]] = {
     "simulate": ("aim_mav.sim.cmd_simulate", "render a scenario into a recording with ground truth"),
     "bpf": ("aim_mav.frontend.cmd_bpf", "blade-passing frequency per window of a WAV"),
     "doa": ("aim_mav.frontend.cmd_doa", "direction of arrival per window of a recording"),
-    "track": ("aim_mav.tracking.cmd_track", "track a recording in 3-D and write a track CSV"),
+    "track": ("aim_mav.runtime.cmd_track", "track a recording in 3-D and write a track CSV"),
     "evaluate": ("aim_mav.eval.cmd_evaluate", "run the paper's experiment suite and write a report"),
     "identify": ("aim_mav.identify.cmd_identify", "identify the drone type from its sound"),
     "replay": ("aim_mav.runtime.cmd_replay", "track a recording and stream it over MAVLink"),
