@@ -1,0 +1,92 @@
+"""Motion classification per the paper's Table 1, with hysteresis.
+
+|                 | single peak | several peaks |
+|-----------------|-------------|---------------|
+| unstable DoA    | vertical    | horizontal    |
+| stable DoA      | hover       | yaw           |
+
+Peaks: the number of BPF families the front end found (``BpfEstimate.n_peaks``).
+DoA stability: judged on the IQR-cleaned DoA over a trailing window
+(:class:`~aim_mav.tracking.doa_window.DoaWindowStats`): "unstable" when the DoA trend is
+both significant (``chi2_rate`` above a threshold) and physically non-negligible
+(``rate_rad_s`` above a floor). With several arrays, the DoA is unstable if any LoS array
+sees it move (a motion along one array's line of sight is invisible to that array alone).
+
+Beyond Table 1 (default mode only, ``thrust_hint=True``): the DoA of a drone that has just
+started moving has not moved yet, so the first few hundred ms of a climb or a horizontal
+leg look "stable". The thrust excess tells them apart: a climb/descent starts with
+``|S/S_h - 1|`` of several percent at a single peak, and a horizontal start tilts the drone
+(``S/S_h > 1`` with several peaks) while a pure yaw keeps ``S = S_h``. The hint only
+overrides "stable" and is off in the paper's mode.
+
+Hysteresis: a new class must win ``hold_windows`` consecutive windows before it replaces
+the current one (one-window peak merges in a yaw, a stray peak, do not flip the class).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from aim_mav.records import Motion
+
+__all__ = ["classify_table1", "MotionConfig", "MotionClassifier"]
+
+
+def classify_table1(n_peaks: int, doa_stable: bool) -> Motion:
+    """Table 1: (single | several peaks) x (stable | unstable DoA) -> motion."""
+    several = n_peaks >= 2
+    if doa_stable:
+        return "yaw" if several else "hover"
+    return "horizontal" if several else "vertical"
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    window_s: float = 0.6             # trailing window for DoA stability
+    chi2_unstable: float = 16.0       # sum of squared slope z-scores over 2 axes
+    min_rate_rad_s: float = 0.006     # ~0.35 deg/s: slower than this counts as stable
+    nlos_spread_rad: float = 0.06     # in NLoS: stable iff the cleaned DoA spread is below this
+    hold_windows: int = 3
+    thrust_hint: bool = True
+    vertical_ratio: float = 0.02      # |S/S_h - 1| above this at one peak: climbing/descending
+    tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
+
+
+class MotionClassifier:
+    """Table 1 with hysteresis; call :meth:`update` once per window."""
+
+    def __init__(self, config: MotionConfig = MotionConfig()) -> None:
+        self.config = config
+        self.motion: Motion = "hover"
+        self._cand: Motion | None = None
+        self._cand_n = 0
+        self.raw: Motion = "hover"
+
+    def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None) -> Motion:
+        """The un-smoothed class of one window. ``doa_stable=None`` (no usable DoA) keeps the
+        current stability reading implied by the current class."""
+        c = self.config
+        if doa_stable is None:
+            doa_stable = self.motion in ("hover", "yaw")
+        if c.thrust_hint and doa_stable and thrust_ratio is not None and thrust_ratio == thrust_ratio:
+            excess = thrust_ratio - 1.0
+            if n_peaks < 2 and abs(excess) > c.vertical_ratio:
+                doa_stable = False
+            elif n_peaks >= 2 and excess > c.tilt_ratio:
+                doa_stable = False
+        return classify_table1(n_peaks, doa_stable)
+
+    def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None) -> Motion:
+        raw = self.decide(n_peaks, doa_stable, thrust_ratio)
+        self.raw = raw
+        if raw == self.motion:
+            self._cand, self._cand_n = None, 0
+            return self.motion
+        if raw == self._cand:
+            self._cand_n += 1
+        else:
+            self._cand, self._cand_n = raw, 1
+        if self._cand_n >= self.config.hold_windows:
+            self.motion = raw
+            self._cand, self._cand_n = None, 0
+        return self.motion

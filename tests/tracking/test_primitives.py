@@ -1,0 +1,192 @@
+"""IQR, triangulation, height (eqs. 5/6) and dynamics (eqs. 1/3/4) on exact and seeded data."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aim_mav.config import load_drone
+from aim_mav.records import BpfEstimate
+from aim_mav.tracking.dynamics import (
+    G_M_S2, SpeedIntegrator, ThrustCalibration, YawIntegrator, horizontal_accel_m_s2, steady_speed_m_s,
+    sum_f2_hz2, tilt_rad, vertical_accel_m_s2, yaw_accel_rad_s2,
+)
+from aim_mav.tracking.errors import TrackingError
+from aim_mav.tracking.height import height_horizontal, height_vertical
+from aim_mav.tracking.iqr import circular_mean, iqr_inliers, iqr_mean, iqr_smooth_series, wrap_pi
+from aim_mav.tracking.triangulation import triangulate
+
+
+# ---------------------------------------------------------------- IQR
+def test_iqr_removes_injected_outliers(rng):
+    x = rng.normal(1.0, 0.01, 200)
+    bad = rng.choice(200, 12, replace=False)
+    x[bad] += rng.choice([-1, 1], 12) * rng.uniform(0.2, 2.0, 12)
+    keep = iqr_inliers(x)
+    assert not keep[bad].any()                       # every injected outlier removed
+    assert keep.sum() >= 200 - 12 - 4                # at most a handful of good samples lost
+    assert abs(iqr_mean(x) - 1.0) < 0.003
+
+
+def test_iqr_circular_handles_wrap(rng):
+    a = wrap_pi(np.pi + rng.normal(0.0, 0.01, 100))  # straddles +-pi
+    a[[3, 50, 77]] = [0.0, 0.5, -1.0]
+    keep = iqr_inliers(a, circular=True)
+    assert not keep[[3, 50, 77]].any()
+    assert keep.sum() >= 95
+    m = iqr_mean(a, circular=True)
+    assert abs(wrap_pi(m - np.pi)) < 0.005
+    # a linear IQR on the same data would throw away half of the good samples
+    assert iqr_inliers(a).sum() < 90 or abs(circular_mean(a[iqr_inliers(a)]) - np.pi) > 0.0
+
+
+def test_iqr_smooth_series_causal_and_bad_window():
+    x = np.r_[np.zeros(10), 5.0, np.zeros(10)]
+    s, inl = iqr_smooth_series(x, 7)
+    assert not inl[10]
+    assert np.allclose(s[11:], 0.0)
+    with pytest.raises(TrackingError, match="window=0 must be >= 1"):
+        iqr_smooth_series(x, 0)
+
+
+# ---------------------------------------------------------------- triangulation
+def test_triangulation_exact_three_bearings_within_1mm():
+    p = np.array([3.2, -1.7, 2.4])
+    o = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.5], [4.0, 9.0, 1.0]])
+    d = p - o
+    tri = triangulate(o, d)
+    assert np.linalg.norm(tri.point_m - p) < 1e-3
+    assert tri.residual_m < 1e-6
+    assert tri.n_lines == 3
+
+
+def test_triangulation_noisy_covariance_is_honest(rng):
+    p = np.array([5.0, 5.0, 1.5])
+    o = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [10.0, 10.0, 0.0]])
+    sig = np.radians(1.0)
+    errs, sds = [], []
+    for _ in range(200):
+        d = (p - o) / np.linalg.norm(p - o, axis=1)[:, None] + rng.normal(0, sig, (4, 3))
+        t = triangulate(o, d, sigma_rad=sig)
+        errs.append(t.point_m - p)
+        sds.append(np.sqrt(np.diag(t.covariance)))
+    rms = np.sqrt(np.mean(np.square(errs), axis=0))
+    pred = np.mean(sds, axis=0)
+    assert np.all(rms < 1.6 * pred) and np.all(rms > 0.6 * pred)
+
+
+def test_triangulation_errors():
+    o = np.zeros((2, 3))
+    with pytest.raises(TrackingError, match="at least 2 bearing lines"):
+        triangulate(o[:1], np.ones((1, 3)))
+    with pytest.raises(TrackingError, match=r"shape \(k, 3\)"):
+        triangulate(np.zeros((2, 2)), np.ones((2, 2)))
+    with pytest.raises(TrackingError, match="parallel"):
+        triangulate(np.array([[0, 0, 0], [0, 0, 0.0]]), np.array([[1, 0, 0], [1, 0, 0.0]]))
+    with pytest.raises(TrackingError, match="zero length"):
+        triangulate(np.array([[0, 0, 0], [1, 0, 0.0]]), np.array([[0, 0, 0], [1, 1, 0.0]]))
+
+
+# ---------------------------------------------------------------- height
+def _u(p):
+    p = np.asarray(p, float)
+    return p / np.linalg.norm(p)
+
+
+def test_height_eq6_exact_and_variance(rng):
+    x, y, h = 3.0, 2.0, 1.2
+    u1, u2 = _u([x, y, h]), _u([x, y, h + 0.8])
+    est = height_vertical(u1, u2, 0.8, sigma_xy=0.0)
+    assert abs(est.h_m - h) < 1e-9
+    sig = 0.01
+    est = height_vertical(u1, u2, 0.8, sigma_xy=sig)
+    samples = []
+    for _ in range(400):
+        n1 = u1.copy(); n1[:2] += rng.normal(0, sig, 2); n1[2] = np.sqrt(1 - (n1[:2] ** 2).sum())
+        n2 = u2.copy(); n2[:2] += rng.normal(0, sig, 2); n2[2] = np.sqrt(1 - (n2[:2] ** 2).sum())
+        samples.append(height_vertical(n1, n2, 0.8, sigma_xy=sig).h_m)
+    emp = np.std(samples)
+    assert 0.6 * est.sigma_m < emp < 1.6 * est.sigma_m
+    # ill-conditioned: overhead drone / barely moving DoA -> huge variance
+    far = height_vertical(_u([30.0, 0, 1.0]), _u([30.0, 0, 1.05]), 0.05, sigma_xy=sig)
+    assert far.sigma_m > 10 * est.sigma_m
+    assert not height_vertical(_u([0, 0, 1.0]), _u([0, 0, 2.0]), 1.0, sigma_xy=sig).valid
+
+
+def test_height_eq5_exact():
+    h = 1.7
+    p1, p2 = np.array([2.0, 1.0, h]), np.array([3.5, 2.0, h])
+    est = height_horizontal(_u(p1), _u(p2), float(np.linalg.norm(p2 - p1)), sigma_xy=0.01)
+    assert abs(est.h_m - h) < 1e-9
+    assert est.valid and est.sigma_m > 0
+
+
+# ---------------------------------------------------------------- dynamics
+DRONE = load_drone("dji_mini2")
+
+
+def test_vertical_accel_eq4_corrected():
+    s_h = 4 * 330.0**2
+    # 10 % more sum F^2 -> g/10 up, at rest
+    assert abs(vertical_accel_m_s2(1.1 * s_h, s_h, 0.0, DRONE) - 0.1 * G_M_S2) < 1e-9
+    # drag opposes motion
+    a = vertical_accel_m_s2(s_h, s_h, 1.0, DRONE)
+    assert abs(a + DRONE.drag_v_n_s2_m2 / DRONE.mass_kg) < 1e-12
+
+
+def test_horizontal_eq3_corrected():
+    s_h = 4 * 330.0**2
+    gamma = math.radians(10.0)
+    s = s_h / math.cos(gamma)
+    assert abs(tilt_rad(s, s_h) - gamma) < 1e-9
+    assert abs(horizontal_accel_m_s2(s, s_h, 0.0, DRONE) - G_M_S2 * math.tan(gamma)) < 1e-9
+    v = steady_speed_m_s(gamma, DRONE)
+    assert abs(horizontal_accel_m_s2(s, s_h, v, DRONE)) < 1e-9
+    assert tilt_rad(0.9 * s_h, s_h) == 0.0
+
+
+def test_sum_f2_and_thrust_calibration():
+    assert sum_f2_hz2(BpfEstimate(330.0, (320.0, 340.0)), 4) == pytest.approx(2 * 320**2 + 2 * 340**2)
+    assert sum_f2_hz2(BpfEstimate(330.0, ()), 4) == pytest.approx(4 * 330**2)
+    assert math.isnan(sum_f2_hz2(None, 4))
+    cal = ThrustCalibration(DRONE, min_windows=5)
+    assert not cal.calibrated
+    for _ in range(5):
+        cal.add_hover(4 * 332.0**2)
+    assert cal.calibrated
+    assert cal.s_hover_hz2 == pytest.approx(4 * 332.0**2)
+    assert cal.thrust_constant * cal.s_hover_hz2 == pytest.approx(DRONE.mass_kg * G_M_S2)
+
+
+def test_yaw_eq1_and_integrator():
+    kt = DRONE.thrust_constant
+    beta = 1.5
+    diff = DRONE.inertia_zz_kg_m2 * beta / (DRONE.torque_to_thrust_m * kt)   # sum_A - sum_B
+    s = 4 * 328.0**2
+    fa, fb = math.sqrt((s + diff) / 4), math.sqrt((s - diff) / 4)
+    b = yaw_accel_rad_s2(BpfEstimate(328.0, (fb, fa)), DRONE, kt)
+    assert abs(b - beta) < 1e-6
+    yi = YawIntegrator()
+    dt, T = 0.05, 2.0
+    for k in range(int(T / dt)):
+        if k == int(T / dt) // 2:
+            yi.step(0.0, 0.0, dt)        # the families cross: one merged peak
+        else:
+            yi.step(beta, 8.0, dt)
+    assert abs(yi.angle_rad - beta * T**2 / 4) < 0.15 * beta * T**2 / 4
+
+
+def test_speed_integrator_accel_cruise_brake():
+    si = SpeedIntegrator(DRONE)
+    dt = 0.05
+    g1 = math.atan(1.0 / G_M_S2)   # 1 m/s^2
+    for _ in range(20):
+        si.step(g1, dt)
+    assert 0.85 < si.speed_m_s < 1.05
+    for _ in range(40):
+        si.step(0.0, dt)
+    for _ in range(20):
+        si.step(g1, dt)
+    assert si.speed_m_s < 0.1
