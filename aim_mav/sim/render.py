@@ -1,0 +1,168 @@
+"""Render a scenario into a recording: manifest.yaml, one float32 WAV per array, truth.csv.
+
+Signal chain (all in pascal): flight model (:func:`aim_mav.sim.flight.fly`) -> rotor
+sound at 1 m (:func:`aim_mav.sim.acoustics.rotor_sound`) -> propagation to every
+microphone (:func:`aim_mav.sim.propagation.propagate`: moving source, image sources,
+obstacles) + interferers through the same propagation + diffuse ambient noise + mic
+self-noise. The recording clock starts at t = 0 at the first sample; the source is
+rendered from ``-LEAD_S`` so that sound emitted before t = 0 is already on its way.
+
+Random streams are spawned from one ``numpy.random.SeedSequence(seed)``: the same seed
+gives the same recording, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from aim_mav.audio.recording import write_wav
+from aim_mav.config import params_dir, speed_of_sound_m_s
+from aim_mav.formats import write_truth
+from aim_mav.sim.acoustics import band_noise, diffuse_noise, rotor_sound, self_noise, speech_like, tone
+from aim_mav.sim.flight import FlightState, fly, plan_duration_s
+from aim_mav.sim.propagation import Trajectory, propagate
+from aim_mav.sim.scenario import Scenario
+
+__all__ = ["render", "render_audio", "RenderResult", "LEAD_S", "TRUTH_RATE_HZ"]
+
+LEAD_S = 0.3          # source rendered from -LEAD_S: covers paths up to ~100 m
+TRUTH_RATE_HZ = 100.0
+
+from dataclasses import dataclass  # noqa: E402
+
+
+@dataclass(frozen=True, eq=False)
+class RenderResult:
+    """Audio per array id [shape=(n_mics, n_samples)] in pascal, and the flight flown."""
+
+    audio: dict[str, np.ndarray]
+    flight: FlightState
+    sample_rate_hz: int
+    duration_s: float
+
+
+def _duration(scn: Scenario) -> float:
+    return scn.duration_s if scn.duration_s is not None else plan_duration_s(list(scn.plan), scn.flight)
+
+
+def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], None] | None = None) -> RenderResult:
+    """Simulate ``scn`` in memory (no files); see :func:`render` for the files."""
+    ss = np.random.SeedSequence(seed)
+    r_fly, r_rotor, r_intf, r_noise = (np.random.default_rng(s) for s in ss.spawn(4))
+    fs = scn.sample_rate_hz
+    dur = _duration(scn)
+    n = int(round(dur * fs))
+    c = speed_of_sound_m_s(scn.temperature_c)
+    state = fly(list(scn.plan), scn.drone, start_m=scn.start_m, start_yaw_deg=scn.start_yaw_deg, params=scn.flight,
+                rng=r_fly, t_start_s=-LEAD_S - 0.05, duration_s=dur + 0.05)
+    n_src = int(round((dur + LEAD_S) * fs))
+    src = rotor_sound(state.t_s, state.rotor_bpf_hz, scn.drone, sample_rate_hz=fs, t0_s=-LEAD_S, n_samples=n_src, rng=r_rotor)
+    site = scn.site
+    groups = [a.mics_site_m() for a in site.arrays]
+    n_sources = 1 + len(scn.noise.interferers)
+    done = [0]
+
+    def sub(frac: float) -> None:
+        if progress is not None:
+            progress(min(1.0, (done[0] + frac) / n_sources) * 0.95)
+
+    kw = dict(sample_rate_hz=fs, n_samples=n, speed_of_sound_m_s=c, source_t0_s=-LEAD_S, room=site.room,
+              obstacles=site.obstacles, reflections=scn.reflections, air_absorption=scn.air_absorption)
+    outs = propagate(src, Trajectory(state.t_s, state.position_m), groups, progress=sub, **kw)
+    for it in scn.noise.interferers:
+        done[0] += 1
+        if it.kind == "tone":
+            s = tone(it.frequency_hz, it.spl_1m_db, sample_rate_hz=fs, t0_s=-LEAD_S, n_samples=n_src, rng=r_intf)
+        elif it.kind == "band":
+            s = band_noise(it.frequency_hz, it.bandwidth_hz, it.spl_1m_db, sample_rate_hz=fs, n_samples=n_src, rng=r_intf)
+        else:
+            s = speech_like(it.spl_1m_db, sample_rate_hz=fs, n_samples=n_src, rng=r_intf)
+        for o, y in zip(outs, propagate(s, Trajectory.static(it.position_m), groups, progress=sub, **kw)):
+            o += y
+    audio = {}
+    for a, o in zip(site.arrays, outs):
+        if scn.noise.ambient_db is not None:
+            o += diffuse_noise(scn.noise.ambient_db, a.mics_site_m(), n, sample_rate_hz=fs, speed_of_sound_m_s=c,
+                               rng=r_noise, slope_db_oct=scn.noise.ambient_slope_db_oct)
+        if scn.noise.mic_self_noise_db is not None:
+            o += self_noise(scn.noise.mic_self_noise_db, o.shape[0], n, r_noise)
+        audio[a.id] = o
+    if progress is not None:
+        progress(1.0)
+    return RenderResult(audio, state, fs, dur)
+
+
+def _named_or_copied(source: str, kind: str, name: str, out_dir: Path, copy_as: str) -> str:
+    """The name if ``source`` is params/<kind>/<name>.yaml, else a copy beside the manifest."""
+    src = Path(source)
+    try:
+        if src.resolve() == (params_dir() / kind / f"{name}.yaml").resolve():
+            return name
+    except OSError:
+        pass
+    shutil.copyfile(src, out_dir / copy_as)
+    return copy_as
+
+
+def render(scenario: Scenario, out_dir: str | os.PathLike[str], *, seed: int = 0,
+           progress: Callable[[float], None] | None = None) -> Path:
+    """Render ``scenario`` into ``out_dir`` (created); returns the manifest path.
+
+    Writes ``manifest.yaml`` (DESIGN.md "Recording": ``units: pascal``, geometry and drone
+    by name, ``channels: [0..n-1]``, temperature, takeoff and route extras), ``<id>.wav``
+    per array (float32, pascal, only the microphone channels) and ``truth.csv`` at
+    100 Hz (``motion``: the basic motion of the plan segment being flown; combined moves
+    carry their dominant motion, see :class:`aim_mav.sim.flight.Segment`).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    res = render_audio(scenario, seed=seed, progress=progress)
+    arrays = []
+    for a in scenario.site.arrays:
+        wav = f"{a.id}.wav"
+        write_wav(out / wav, res.sample_rate_hz, res.audio[a.id].astype(np.float32))
+        g = a.geometry
+        entry = {
+            "id": a.id,
+            "geometry": _named_or_copied(g.source, "arrays", g.name, out, f"geometry_{a.id}.yaml"),
+            "position_m": [float(v) for v in a.position_m],
+            "yaw_deg": float(a.yaw_deg),
+        }
+        if a.pitch_deg:
+            entry["pitch_deg"] = float(a.pitch_deg)
+        if a.roll_deg:
+            entry["roll_deg"] = float(a.roll_deg)
+        entry["wav"] = wav
+        entry["channels"] = list(range(g.n_mics))
+        arrays.append(entry)
+    d = scenario.drone
+    manifest: dict = {
+        "sample_rate_hz": int(res.sample_rate_hz),
+        "temperature_c": float(scenario.temperature_c),
+        "drone": _named_or_copied(d.source, "drones", d.name, out, "drone.yaml"),
+    }
+    if scenario.takeoff_m is not None:
+        manifest["takeoff_m"] = [float(v) for v in scenario.takeoff_m]
+    manifest["units"] = "pascal"
+    manifest["arrays"] = arrays
+    if scenario.route_m is not None:
+        manifest["route_m"] = [[float(v) for v in row] for row in np.asarray(scenario.route_m)]
+    o = scenario.site.origin
+    if o is not None:
+        manifest["origin"] = {"lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "alt_m": o.alt_m}
+    path = out / "manifest.yaml"
+    header = f"# aim-mav simulate: scenario {scenario.name} ({scenario.source}), seed {seed}\n"
+    path.write_text(header + yaml.safe_dump(manifest, sort_keys=False, default_flow_style=None), encoding="utf-8")
+    st = res.flight
+    t = np.arange(int(math.floor(res.duration_s * TRUTH_RATE_HZ)) + 1) / TRUTH_RATE_HZ
+    idx = np.clip(np.searchsorted(st.t_s, t - 1e-9), 0, st.t_s.size - 1)
+    write_truth(out / "truth.csv", t, st.position_at(t), np.degrees(np.interp(t, st.t_s, st.yaw_rad)),
+                [str(m) for m in st.motion[idx]])
+    return path
