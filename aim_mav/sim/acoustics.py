@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.fft as sfft
 from scipy.signal import lfilter
 
 from aim_mav.config import DroneProfile
@@ -48,10 +49,11 @@ def coloured_noise(rng: np.random.Generator, n: int, sample_rate_hz: int, *, slo
                    f_lo_hz: float = 20.0, f_hi_hz: float | None = None, n_ch: int = 1) -> np.ndarray:
     """Gaussian noise [shape=(n_ch, n)] of unit rms with a spectral slope (dB/octave) in [f_lo, f_hi]."""
     f_hi_hz = f_hi_hz or 0.45 * sample_rate_hz
-    spec = rng.standard_normal((n_ch, n // 2 + 1)) + 1j * rng.standard_normal((n_ch, n // 2 + 1))
-    f = np.fft.rfftfreq(n, 1.0 / sample_rate_hz)
+    n_fft = sfft.next_fast_len(n, real=True)
+    spec = rng.standard_normal((n_ch, n_fft // 2 + 1)) + 1j * rng.standard_normal((n_ch, n_fft // 2 + 1))
+    f = np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz)
     shape = np.where((f >= f_lo_hz) & (f <= f_hi_hz), (np.maximum(f, f_lo_hz) / 1000.0) ** (slope_db_oct / 6.0206), 0.0)
-    x = np.fft.irfft(spec * shape, n, axis=-1)
+    x = sfft.irfft(spec * shape, n_fft, axis=-1)[:, :n]
     return x / np.maximum(x.std(axis=-1, keepdims=True), 1e-30)
 
 
@@ -90,16 +92,25 @@ def rotor_sound(
     nyq = 0.5 * fs
     out = np.zeros(n_samples)
     phases = rng.uniform(0.0, 2.0 * math.pi, size=(n_rot, harm.size + 1))
+    n_h = int(np.sum(np.arange(1, harm.size + 1) * profile.bpf_range_hz[1] < nyq))
+    # complex amplitudes c_k = a_k e^{i phi_k}: sum_k a_k sin(k theta + phi_k) = Im(sum_k c_k z^k),
+    # z = e^{i theta}, evaluated by Horner's rule (one exp per sample instead of one sin per harmonic)
+    coef = harm[:n_h] * np.exp(1j * phases[:, :n_h])  # (n_rot, n_h)
+    chunk = 1 << 15
     for i in range(n_rot):
-        theta = 2.0 * math.pi * np.cumsum(bpf[i]) / fs
+        theta = (2.0 * math.pi / fs) * np.cumsum(bpf[i])
         theta -= theta[0]
         amp = scale * (bpf[i] / profile.hover_bpf_hz) ** amplitude_exponent
-        sig = shaft * np.sin(theta / profile.n_blades + phases[i, -1])
-        for k, a in enumerate(harm, start=1):
-            if k * profile.bpf_range_hz[1] >= nyq:
-                break
-            sig += a * np.sin(k * theta + phases[i, k - 1])
-        out += amp * sig
+        for a in range(0, n_samples, chunk):
+            th = theta[a:a + chunk]
+            z = np.exp(1j * th)
+            acc = np.full(th.shape, coef[i, n_h - 1], dtype=complex)
+            for k in range(n_h - 2, -1, -1):
+                acc *= z
+                acc += coef[i, k]
+            acc *= z
+            sig = acc.imag + shaft * np.sin(th / profile.n_blades + phases[i, -1])
+            out[a:a + chunk] += amp[a:a + chunk] * sig
     mean_amp = np.mean((bpf / profile.hover_bpf_hz) ** amplitude_exponent, axis=0)
     bb = coloured_noise(rng, n_samples, sample_rate_hz, slope_db_oct=-3.0, f_lo_hz=150.0, f_hi_hz=min(12000.0, 0.45 * fs))[0]
     out += scale * math.sqrt(bb_power) * mean_amp * bb
@@ -166,25 +177,26 @@ def diffuse_noise(spl_db: float, mics_m: np.ndarray, n_samples: int, *, sample_r
     Properly diffuse-coherent: at each frequency the cross-spectral coherence between mics
     i and j is ``sinc(2 f d_ij / c)`` (numpy's normalised sinc; Cook et al. 1955), imposed
     by mixing independent pink-ish spectra with a square root of the coherence matrix
-    (Habets & Gannot 2007), computed on a 10 Hz grid.
+    (Habets & Gannot 2007), one matrix per 20 Hz cell.
     """
     n_mics = mics_m.shape[0]
-    n_f = n_samples // 2 + 1
-    f = np.fft.rfftfreq(n_samples, 1.0 / sample_rate_hz)
+    n_fft = sfft.next_fast_len(n_samples, real=True)
+    n_f = n_fft // 2 + 1
+    df = sample_rate_hz / n_fft
     d = np.linalg.norm(mics_m[:, None, :] - mics_m[None, :, :], axis=-1)
-    grid = np.arange(0.0, f[-1] + 10.0, 10.0)
-    gam = np.sinc(2.0 * grid[:, None, None] * d[None] / speed_of_sound_m_s)
+    cell_hz = 20.0
+    per_cell = max(1, int(round(cell_hz / df)))
+    starts = np.arange(0, n_f, per_cell)
+    f_mid = (starts + 0.5 * per_cell) * df
+    gam = np.sinc(2.0 * f_mid[:, None, None] * d[None] / speed_of_sound_m_s)
     w, v = np.linalg.eigh(gam)
-    mixers = v * np.sqrt(np.clip(w, 0.0, None))[:, None, :]  # (n_grid, n_mics, n_mics): C C^T = Gamma
-    idx = np.minimum(np.rint(f / 10.0).astype(int), grid.size - 1)
-    spec = (rng.standard_normal((n_mics, n_f)) + 1j * rng.standard_normal((n_mics, n_f)))
+    mixers = v * np.sqrt(np.clip(w, 0.0, None))[:, None, :]  # (n_cells, n_mics, n_mics): C C^T = Gamma
+    f = np.arange(n_f) * df
     shape = np.where(f >= f_lo_hz, (np.maximum(f, f_lo_hz) / 1000.0) ** (slope_db_oct / 6.0206), 0.0)
+    spec = rng.standard_normal((n_mics, n_f)) + 1j * rng.standard_normal((n_mics, n_f))
     spec *= shape
-    out_spec = np.empty_like(spec)
-    step = 65536
-    for a in range(0, n_f, step):
-        b = min(a + step, n_f)
-        out_spec[:, a:b] = np.einsum("kij,jk->ik", mixers[idx[a:b]], spec[:, a:b])
-    x = np.fft.irfft(out_spec, n_samples, axis=-1)
+    for k, a in enumerate(starts):
+        spec[:, a:a + per_cell] = mixers[k] @ spec[:, a:a + per_cell]
+    x = sfft.irfft(spec, n_fft, axis=-1)[:, :n_samples]
     x *= spl_to_rms_pa(spl_db) / max(math.sqrt(np.mean(x**2)), 1e-30)
     return x

@@ -38,6 +38,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft as sfft
 
 from aim_mav.config import Box, Room
 
@@ -87,13 +88,18 @@ def maekawa_db(delta_m: np.ndarray, frequency_hz: float | np.ndarray, speed_of_s
 def split_bands(x: np.ndarray, sample_rate_hz: int, *, centres_hz: np.ndarray = OCTAVE_CENTRES_HZ) -> np.ndarray:
     """Octave bands [shape=(n_bands, n)] of ``x`` whose sum is ``x`` (raised-cosine crossovers)."""
     n = x.shape[-1]
-    spec = np.fft.rfft(x)
-    f = np.fft.rfftfreq(n, 1.0 / sample_rate_hz)
+    n_fft = sfft.next_fast_len(n, real=True)
+    spec = sfft.rfft(x, n_fft)
+    f = np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz)
     edges = np.sqrt(centres_hz[:-1] * centres_hz[1:])
     lf = np.log2(np.maximum(f, 1.0))
     rises = [0.5 - 0.5 * np.cos(math.pi * np.clip((lf - math.log2(e)) / 0.5 + 0.5, 0.0, 1.0)) for e in edges]
-    masks = [1.0 - rises[0]] + [rises[k] - rises[k + 1] for k in range(len(rises) - 1)] + [rises[-1]]
-    return np.stack([np.fft.irfft(spec * m, n) for m in masks])
+    masks = [1.0 - rises[0]] + [rises[k] - rises[k + 1] for k in range(len(rises) - 1)]
+    out = np.empty((len(centres_hz), n))
+    for b, m in enumerate(masks):
+        out[b] = sfft.irfft(spec * m, n_fft)[:n]
+    out[-1] = x - out[:-1].sum(axis=0)  # the top band is the rest: the bands sum to x exactly
+    return out
 
 
 def image_transforms(room: Room | None, *, reflections: bool) -> list[tuple[str, np.ndarray, np.ndarray, float, int, float]]:
@@ -236,16 +242,19 @@ def leg_detour(p: np.ndarray, q: np.ndarray, box: Box, *, floor_z_m: float | Non
 
 
 def _lagrange_read(xp: np.ndarray, pos: np.ndarray) -> np.ndarray:
-    """Cubic Lagrange interpolation of padded signal ``xp`` at fractional positions ``pos``."""
-    i = np.floor(pos)
+    """Cubic (4-point) Lagrange interpolation of padded signal ``xp`` at positions ``pos``.
+
+    Farrow form: with x_-1..x_2 around floor(pos) and d the fraction,
+    y = x_0 + d (c1 + d (c2 + d c3)), c2 = (x_-1 + x_1)/2 - x_0,
+    c3 = (x_2 - x_-1)/6 + (x_0 - x_1)/2, c1 = x_1 - x_0 - c2 - c3.
+    """
+    i = np.clip(pos.astype(np.int64), 1, xp.size - 3)
     d = pos - i
-    i = np.clip(i.astype(np.int64), 1, xp.size - 3)
-    dm1, dp1, dm2 = d - 1.0, d + 1.0, d - 2.0
-    c0 = -d * dm1 * dm2 / 6.0
-    c1 = dp1 * dm1 * dm2 * 0.5
-    c2 = -dp1 * d * dm2 * 0.5
-    c3 = dp1 * d * dm1 / 6.0
-    return c0 * xp[i - 1] + c1 * xp[i] + c2 * xp[i + 1] + c3 * xp[i + 2]
+    xm1, x0, x1, x2 = xp[i - 1], xp[i], xp[i + 1], xp[i + 2]
+    c2 = 0.5 * (xm1 + x1) - x0
+    c3 = (x2 - xm1) * (1.0 / 6.0) + 0.5 * (x0 - x1)
+    c1 = x1 - x0 - c2 - c3
+    return ((c3 * d + c2) * d + c1) * d + x0
 
 
 def _lin_up(vc: np.ndarray, k0: int, n_blk: int, hop: int, fr: np.ndarray) -> np.ndarray:
@@ -335,13 +344,16 @@ def propagate(
             # band-weighted source for this path, on the emission-time axis
             t_e_c = t_r - tau_c
             n_src = source_pa_1m.size
-            t_src = source_t0_s + np.arange(n_src) / fs
-            if need_bands:
-                yp = np.zeros(n_src)
-                for b in range(len(centres)):
-                    yp += np.interp(t_src, t_e_c, gain_b[b]) * bands[b]
-            else:
-                yp = bands[0] * np.interp(t_src, t_e_c, gain_b[0])
+            n_sb = -(-n_src // hop)
+            t_src_c = source_t0_s + np.arange(n_sb + 1) * hop / fs
+            yp = np.zeros(n_sb * hop)
+            for b in range(len(centres)):
+                gb = np.interp(t_src_c, t_e_c, gain_b[b])
+                if np.ptp(gb) < 1e-9 * max(gb[0], 1e-30):
+                    yp[:n_src] += gb[0] * bands[b]
+                else:
+                    yp[:n_src] += _lin_up(gb, 0, n_sb, hop, fr)[:n_src] * bands[b]
+            yp = yp[:n_src]
             xp = np.concatenate([np.zeros(pad_lo), yp, np.zeros(pad_hi)])
             for m in range(mics.shape[0]):
                 mic = mics[m]
