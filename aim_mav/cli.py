@@ -55,7 +55,10 @@ def _top_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     top = _top_parser()
-    if not argv or argv[0].startswith("-"):
+    if not argv or argv[0] in ("-h", "--help"):
+        top.print_help()
+        return 0 if argv else 2
+    if argv[0].startswith("-"):
         args, _ = top.parse_known_args(argv)
         if args.version:
             from aim_mav import __version__
@@ -68,7 +71,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if verb not in VERBS:
         top.error(f"unknown verb '{verb}' (choose from {', '.join(VERBS)})")
     module_name, help_text = VERBS[verb]
-    module = importlib.import_module(module_name)
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as err:
+        if err.name != module_name:
+            raise
+        print(f"aim-mav {verb}: not available in this build ({module_name} is missing)", file=sys.stderr)
+        return 2
     parser = argparse.ArgumentParser(prog=f"aim-mav {verb}", description=help_text)
     module.add_arguments(parser)
     args = parser.parse_args(argv[1:])
