@@ -1,0 +1,315 @@
+"""Blade-passing frequency: harmonic families, sub-bin precision, octave guards.
+
+Spectrum. ``P(f) = |FFT(hann . x)|^2`` of the frequency window (zero-padded 4x), the
+noise floor ``N(f)`` the mean noise power estimated from a low percentile per 100 Hz block, and the peaks of
+``Z = P / N`` above ``peak_snr_db``; each peak's frequency is refined by a parabola through
+log P at the peak and its neighbours (Gaussian-window interpolation; the bias with Hann
+and 4x padding is below 1 % of a bin).
+
+Fundamental. Candidates ``f0 = f_peak / k`` (k = 1..n_harmonics) inside the search band
+(the profile's ``bpf_range_hz``, or ``search_hz`` without a profile) are scored by the
+harmonic salience ``S(f0) = sum_k z_k`` (z_k: dB above the floor of the strongest peak
+within tolerance of k f0). Octave guards: (i) the shaft line (f_BPF / n, often strong)
+and its sub-comb make f0 / 2 win the salience; f0 is promoted to 2 f0 when the odd
+harmonics >= 3 of f0 carry less than ``odd_ratio`` of the power of the even ones (a true fundamental
+has its 3rd, 5th ... harmonics; a shaft line does not); (ii) track continuity: a
+candidate near half or twice the previous BPF gives way to one near the previous BPF
+when that one's salience is at least ``continuity_ratio`` of the best.
+
+BPF (paper Sec. 4.1): the amplitude-weighted average of the fundamental and its
+harmonics, ``f_BPF = sum_k a_k (f_k / k) / sum_k a_k`` (a_k: peak amplitude).
+
+Families (one in hover/vertical motion, two in yaw/horizontal, paper Table 1). With a
+window of T seconds the Hann main lobe is 4/T wide (80 Hz at 50 ms), so families dF apart
+resolve only at harmonics k with k dF > ~2/T: harmonic k of the family is searched for
+*two* peaks within ``+-min(max_split, 0.45/k)`` of k f0. A split is declared when at least
+two harmonics show two peaks whose per-harmonic fundamentals agree (within
+``split_tolerance_hz``) and are at least ``min_split_hz`` apart; each family's frequency is
+then the amplitude-weighted mean over the split harmonics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft as sfft
+
+from aim_mav.records import BpfEstimate
+
+__all__ = ["BpfConfig", "BpfAnalyzer", "bpf_spectrum", "estimate_bpf", "find_peaks"]
+
+
+@dataclass(frozen=True)
+class BpfConfig:
+    """Options of the BPF stage (frequencies in Hz).
+
+    ``search_hz`` bounds the fundamental when no drone profile is given (generic: small
+    drones to single motors). ``window_s``: frequency window; longer than the 50 ms DoA
+    window gives finer resolution at a latency cost of (window_s - 0.05) / 2 seconds
+    (the window centre lags the newest sample by window_s / 2).
+    """
+
+    search_hz: tuple[float, float] = (80.0, 1500.0)
+    window_s: float = 0.05
+    n_harmonics: int = 8
+    max_freq_hz: float = 8000.0
+    peak_snr_db: float = 8.0
+    min_split_hz: float = 6.0
+    max_split: float = 0.16
+    split_tolerance_hz: float = 3.0
+    split_min_level_db: float = -20.0
+    split_snr_db: float = 12.0
+    odd_ratio: float = 0.25
+    continuity_ratio: float = 0.5
+    pad_factor: int = 4
+
+
+@dataclass(frozen=True)
+class Peaks:
+    """Spectral peaks: frequency (Hz, sub-bin), power, and dB above the noise floor."""
+
+    freq_hz: np.ndarray
+    power: np.ndarray
+    snr_db: np.ndarray
+    floor: np.ndarray         # noise floor per bin (power)
+    bin_hz: float
+    lobe_hz: float            # Hann main-lobe half-width 2 / T
+
+
+def bpf_spectrum(x: np.ndarray, sample_rate_hz: float, *, pad_factor: int = 4) -> tuple[np.ndarray, float]:
+    """Power spectrum of a DC-free Hann-windowed mono signal: ``(P, bin_hz)``."""
+    n = len(x)
+    n_fft = sfft.next_fast_len(pad_factor * n, real=True)
+    w = np.hanning(n + 2)[1:-1]
+    p = np.abs(sfft.rfft((x - x.mean()) * w, n_fft)) ** 2
+    return p, sample_rate_hz / n_fft
+
+
+def _floor(p: np.ndarray, bin_hz: float, lo_bin: int, hi_bin: int) -> np.ndarray:
+    """Mean noise power: 30th percentile over blocks of ~100 Hz / 0.357, interpolated.
+
+    For noise alone |X|^2 is exponential, whose 30th percentile is -ln(0.7) = 0.357 of
+    its mean; the percentile ignores the few bins that hold tones.
+    """
+    width = max(8, int(round(100.0 / bin_hz)))
+    n_blocks = max(1, (hi_bin - lo_bin) // width)
+    blocks = p[lo_bin : lo_bin + n_blocks * width].reshape(n_blocks, width)
+    kth = int(0.3 * (width - 1))
+    vals = np.partition(blocks, kth, axis=1)[:, kth] / 0.357
+    centres = lo_bin + width * (np.arange(n_blocks) + 0.5)
+    floor = np.interp(np.arange(len(p)), centres, vals)
+    return np.maximum(floor, 1e-300)
+
+
+def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_hz: float, snr_db: float) -> Peaks:
+    """Local maxima of ``p`` in [lo_hz, hi_hz] at least ``snr_db`` above the floor."""
+    lo = max(1, int(lo_hz / bin_hz))
+    hi = min(len(p) - 2, int(hi_hz / bin_hz) + 1)
+    floor = _floor(p, bin_hz, max(1, lo // 2), min(len(p), hi + 2))
+    seg = p[lo:hi]
+    left, mid, right = p[lo - 1 : hi - 1], seg, p[lo + 1 : hi + 1]
+    z = mid / floor[lo:hi]
+    ok = (mid > left) & (mid >= right) & (z >= 10 ** (snr_db / 10))
+    k = np.nonzero(ok)[0] + lo
+    la, lb, lc = np.log(p[k - 1] + 1e-300), np.log(p[k] + 1e-300), np.log(p[k + 1] + 1e-300)
+    den = la - 2 * lb + lc
+    delta = np.where(den < 0, 0.5 * (la - lc) / np.where(den < 0, den, -1.0), 0.0)
+    delta = np.clip(delta, -0.5, 0.5)
+    power = np.exp(lb - 0.25 * (la - lc) * delta)
+    return Peaks(
+        freq_hz=(k + delta) * bin_hz,
+        power=power,
+        snr_db=10 * np.log10(power / floor[k]),
+        floor=floor,
+        bin_hz=bin_hz,
+        lobe_hz=2.0 * (2 * (len(p) - 1) * bin_hz) / max(n_window, 1),
+    )
+
+
+def _salience_many(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
+    """S(f0) for many candidates at once [shape=(n_candidates,)]."""
+    if len(peaks.freq_hz) == 0:
+        return np.zeros(len(f0))
+    target = f0[:, None] * np.arange(1, n_harm + 1)[None, :]
+    tol = np.maximum(0.35 * peaks.lobe_hz, 0.012 * target)
+    dist = np.abs(peaks.freq_hz[None, None, :] - target[:, :, None])
+    z = np.where(dist <= tol[:, :, None], peaks.snr_db[None, None, :], 0.0).max(axis=2)
+    z = np.where(target <= max_hz, z, 0.0)
+    return z.sum(axis=1)
+
+
+def _salience(peaks: Peaks, f0: float, n_harm: int, max_hz: float) -> tuple[float, np.ndarray, np.ndarray]:
+    """S(f0) and, per harmonic k = 1..K, the matched peak index (-1: none) and its dB."""
+    kk = np.arange(1, n_harm + 1)
+    target = kk * f0
+    tol = np.maximum(0.35 * peaks.lobe_hz, 0.012 * target)
+    idx = np.full(n_harm, -1)
+    z = np.zeros(n_harm)
+    if len(peaks.freq_hz) == 0:
+        return 0.0, idx, z
+    dist = np.abs(peaks.freq_hz[None, :] - target[:, None])
+    cand = np.where(dist <= tol[:, None], peaks.snr_db[None, :], -np.inf)
+    best = np.argmax(cand, axis=1)
+    has = np.isfinite(cand[kk - 1, best]) & (target <= max_hz)
+    idx[has] = best[has]
+    z[has] = cand[kk - 1, best][has]
+    return float(z.sum()), idx, z
+
+
+def estimate_bpf(
+    peaks: Peaks,
+    *,
+    search_hz: tuple[float, float],
+    config: BpfConfig = BpfConfig(),
+    previous_hz: float | None = None,
+) -> BpfEstimate:
+    """One window's BPF estimate from its peaks (see the module docstring)."""
+    lo, hi = search_hz
+    nh = config.n_harmonics
+    if len(peaks.freq_hz) == 0:
+        return BpfEstimate(float("nan"))
+    strongest = np.argsort(peaks.snr_db)[::-1][:12]
+    cands = (peaks.freq_hz[strongest][:, None] / np.arange(1, nh + 1)[None, :]).ravel()
+    cands = cands[(cands >= lo) & (cands <= hi)]
+    if previous_hz is not None and lo <= previous_hz <= hi:
+        cands = np.append(cands, previous_hz)
+    if len(cands) == 0:
+        return BpfEstimate(float("nan"))
+    cands = np.unique(np.round(cands, 1))
+    scores = _salience_many(peaks, cands, nh, config.max_freq_hz)
+    i = int(np.argmax(scores))
+    f0 = float(cands[i])
+    # octave guard (i): promote a shaft line (no odd harmonics) to its double
+    for _ in range(2):
+        s, idx, z = _salience(peaks, f0, nh, config.max_freq_hz)
+        pw = np.where(idx >= 0, peaks.power[np.maximum(idx, 0)], 0.0)
+        odd = pw[2::2].sum()    # k = 3, 5, 7
+        even = pw[1::2].sum()   # k = 2, 4, 6, 8
+        if even > 0 and odd < config.odd_ratio * even and 2 * f0 <= hi * 1.02:
+            f0 = 2 * f0
+        else:
+            break
+    # octave guard (ii): continuity with the previous BPF
+    if previous_hz is not None and np.isfinite(previous_hz):
+        ratio = f0 / previous_hz
+        if abs(ratio - 0.5) < 0.05 or abs(ratio - 2.0) < 0.1 or abs(ratio - 1 / 3) < 0.03:
+            near = np.abs(cands / previous_hz - 1.0) < 0.06
+            if near.any():
+                j = np.nonzero(near)[0][np.argmax(scores[near])]
+                best_s = _salience(peaks, f0, nh, config.max_freq_hz)[0]
+                if scores[j] >= config.continuity_ratio * best_s:
+                    f0 = float(cands[j])
+    s, idx, z = _salience(peaks, f0, nh, config.max_freq_hz)
+    have = idx >= 0
+    if not have.any():
+        return BpfEstimate(float("nan"))
+    kk = np.arange(1, nh + 1)[have]
+    fk = peaks.freq_hz[idx[have]]
+    amp = np.sqrt(peaks.power[idx[have]])
+    bpf = float(np.sum(amp * fk / kk) / np.sum(amp))
+    families = _split_families(peaks, bpf, config)
+    quality = float(np.clip(have.sum() / nh, 0, 1) * np.clip(np.max(z) / 30.0, 0, 1))
+    if families is None:
+        lvl = 10 * np.log10(np.sum(peaks.power[idx[have]]) + 1e-300)
+        return BpfEstimate(bpf, (bpf,), (float(lvl),), quality)
+    (fa, la), (fb, lb) = families
+    bpf = float((fa * 10 ** (la / 20) + fb * 10 ** (lb / 20)) / (10 ** (la / 20) + 10 ** (lb / 20)))
+    return BpfEstimate(bpf, (fa, fb), (la, lb), quality)
+
+
+def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[list, list, list, list]:
+    """Per harmonic with two strong peaks near k f0: their per-harmonic fundamentals and amplitudes."""
+    lows, highs, wl, wh = [], [], [], []
+    for k in range(1, config.n_harmonics + 1):
+        if k * f0 > config.max_freq_hz:
+            break
+        r = min(config.max_split, 0.45 / k)
+        m = np.abs(peaks.freq_hz - k * f0) <= r * k * f0
+        if m.sum() < 2:
+            continue
+        fk = peaks.freq_hz[m]
+        pk = peaks.power[m]
+        order = np.argsort(pk)[::-1]
+        a, b = order[0], order[1]
+        if 10 * np.log10(pk[b] / pk[a]) < config.split_min_level_db or peaks.snr_db[m][b] < config.split_snr_db:
+            continue
+        if abs(fk[a] - fk[b]) < max(1.2 * peaks.lobe_hz, k * config.min_split_hz):
+            continue
+        (f_lo, p_lo), (f_hi, p_hi) = sorted([(fk[a], pk[a]), (fk[b], pk[b])])
+        lows.append(f_lo / k)
+        highs.append(f_hi / k)
+        wl.append(np.sqrt(p_lo))
+        wh.append(np.sqrt(p_hi))
+    return lows, highs, wl, wh
+
+
+def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """Two families near f0, or None (see the module docstring).
+
+    Two passes: the first, centred on f0 (which may sit on one of the families), finds
+    where the pair is; the second is centred on the pair's midpoint, so that the windows
+    ``+-0.45 f0 / k``-wide around each harmonic hold both families up to k ~ 0.45 f0 / (dF/2).
+    """
+    lows, highs, wl, wh = _split_pairs(peaks, f0, config)
+    if not lows:
+        return None
+    mid = 0.5 * (np.average(lows, weights=wl) + np.average(highs, weights=wh))
+    if abs(mid - f0) > 0.5:
+        lows, highs, wl, wh = _split_pairs(peaks, float(mid), config)
+    if len(lows) < 2:
+        return None
+    lows_a, highs_a, wl_a, wh_a = map(np.asarray, (lows, highs, wl, wh))
+    med_l, med_h = np.median(lows_a), np.median(highs_a)
+    agree = (np.abs(lows_a - med_l) <= config.split_tolerance_hz) & (np.abs(highs_a - med_h) <= config.split_tolerance_hz)
+    if agree.sum() < 2:
+        return None
+    fa = float(np.average(lows_a[agree], weights=wl_a[agree]))
+    fb = float(np.average(highs_a[agree], weights=wh_a[agree]))
+    if fb - fa < config.min_split_hz:
+        return None
+    la = float(20 * np.log10(np.sum(wl_a[agree]) + 1e-300))
+    lb = float(20 * np.log10(np.sum(wh_a[agree]) + 1e-300))
+    return (fa, la), (fb, lb)
+
+
+class BpfAnalyzer:
+    """BPF per window with track continuity and an optional longer frequency window.
+
+    Keeps the last ``window_s`` seconds of the mono input; each :meth:`update` appends a
+    hop and estimates from the whole frequency window (so the estimate's centre lags the
+    newest sample by window_s / 2: 25 ms for 50 ms, 100 ms for 200 ms).
+    """
+
+    def __init__(self, sample_rate_hz: float, *, search_hz: tuple[float, float] | None = None, config: BpfConfig = BpfConfig()) -> None:
+        self.fs = float(sample_rate_hz)
+        self.config = config
+        self.search_hz = tuple(search_hz) if search_hz is not None else config.search_hz
+        self.n_window = int(round(config.window_s * self.fs))
+        self._buf = np.zeros(0)
+        self._prev: float | None = None
+        self._prev_age = 0
+        self.last_peaks: Peaks | None = None
+        self.last_band: tuple[int, int] | None = None
+
+    def reset(self) -> None:
+        self._buf = np.zeros(0)
+        self._prev = None
+
+    def update(self, mono: np.ndarray) -> BpfEstimate:
+        """Append ``mono`` (one hop or frame of samples) and estimate over the frequency window."""
+        buf = np.concatenate([self._buf, np.asarray(mono, float)])[-self.n_window :]
+        self._buf = buf
+        p, bin_hz = bpf_spectrum(buf, self.fs, pad_factor=self.config.pad_factor)
+        lo, hi = self.search_hz
+        peaks = find_peaks(p, bin_hz, len(buf), lo_hz=0.45 * lo, hi_hz=min(self.config.max_freq_hz, 0.45 * self.fs), snr_db=self.config.peak_snr_db)
+        self.last_peaks = peaks
+        self.last_band = (max(1, int(0.45 * lo / bin_hz)), int(min(self.config.max_freq_hz, 0.45 * self.fs) / bin_hz))
+        est = estimate_bpf(peaks, search_hz=self.search_hz, config=self.config, previous_hz=self._prev)
+        if np.isfinite(est.bpf_hz):
+            self._prev, self._prev_age = est.bpf_hz, 0
+        else:
+            self._prev_age += 1
+            if self._prev_age > 20:
+                self._prev = None
+        return est

@@ -1,0 +1,363 @@
+"""Direction of arrival: GCC-PHAT per microphone pair, least squares over all pairs.
+
+Conventions (DESIGN.md "Directions"): ``u`` is the unit vector from the array centre to
+the source in the array frame; the array is planar (all mics at one z), so only its
+in-plane part ``v = u_xy`` is observed, ``|v| = cos(elevation)``, and the up/down
+ambiguity is resolved toward the array's open side (+z). Far field: a plane wave from
+``u`` reaches microphone m at ``t_m = -p_m . u / c`` (plus a common delay), so the time
+difference of arrival of pair (i, j) is
+
+    tau_ij = t_i - t_j = -(p_i - p_j) . u / c.                                   (TDoA)
+
+GCC-PHAT (Knapp & Carter 1976, "The generalized correlation method for estimation of
+time delay", IEEE TASSP 24(4)): with X_m the windowed spectrum of mic m,
+
+    R_ij(tau) = sum_f W_ij(f) Re[ C_ij(f) / |C_ij(f)| exp(j 2 pi f tau) ],  C_ij = X_i X_j^*
+
+peaks at tau = tau_ij. ``W_ij`` keeps the drone band ``band_hz`` and, for the per-pair
+peak search, only bins below the pair's spatial-aliasing limit ``c / (2 d_ij)`` (the
+9.26 cm diagonals of the 6-mic ring alias above ~1.85 kHz). The integer peak is refined
+by a parabola through its neighbours (sub-sample).
+
+Direction: least squares over all pairs of ``D v = -c tau`` with ``D`` the rows
+``(p_i - p_j)_xy`` (weighted by each pair's normalised peak height). The paper's eq. 2
+(square 4-mic array, diagonal d) is the special case of the two diagonal pairs:
+``tan(alpha) = tau_42 / tau_31``, ``sin(phi) = (c/d) sqrt(tau_42^2 + tau_31^2)``
+(:func:`doa_eq2`; tested equal to :func:`ls_doa`).
+
+Refinement (on by default, it earns its cost: a few hundred microseconds for roughly
+half the error): the steered response power of all pairs over the whole drone band,
+``J(v) = sum_ij R_ij(tau_ij(v))``, is maximised by Newton steps in ``v`` from the least-
+squares start, with exact derivatives of the continuous GCC (no grid, no interpolation
+bias). Above the per-pair aliasing limits the joint response still has one peak near the
+start, so the higher harmonics and rotor broadband sharpen the direction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.fft as sfft
+
+from aim_mav.config import ArrayGeometry
+from aim_mav.errors import AudioFormatError, ConfigError
+from aim_mav.records import DoaEstimate
+
+__all__ = [
+    "DoaConfig",
+    "DoaEstimator",
+    "array_pairs",
+    "gcc_phat",
+    "ls_doa",
+    "doa_eq2",
+    "tdoa_from_direction",
+]
+
+
+@dataclass(frozen=True)
+class DoaConfig:
+    """Options of the DoA stage.
+
+    ``method``: ``"ls"`` is the per-pair peaks + least squares alone (the classic GCC-PHAT
+    front end); ``"srp"`` (default) starts from the best of the least-squares answer and
+    a coarse steered-response grid over the in-plane direction (``grid_step`` in units
+    of |v|), which is robust to the few pairs a strong reflection misleads.
+    ``band_hz``: bins used (drone harmonics and rotor broadband; below ~400 Hz tones
+    carry little direction on a 9 cm array). ``coarse_max_hz``: upper bound of the
+    per-pair search band (further capped at each pair's aliasing limit). ``refine``:
+    joint SRP-PHAT Newton refinement. ``phat_beta``: 1 is PHAT; below 1 keeps some of
+    the magnitude so that strong drone bins count more (PHAT-beta).
+    """
+
+    band_hz: tuple[float, float] = (400.0, 6000.0)
+    coarse_max_hz: float = 6000.0
+    method: Literal["srp", "ls"] = "srp"
+    grid_step: float = 0.05
+    refine: bool = True
+    refine_iterations: int = 4
+    phat_beta: float = 1.0
+    fft_oversample: int = 1
+
+
+def array_pairs(n_mics: int) -> np.ndarray:
+    """All microphone pairs (i, j), i < j [shape=(n_pairs, 2)]."""
+    i, j = np.triu_indices(n_mics, k=1)
+    return np.stack([i, j], axis=1)
+
+
+def tdoa_from_direction(mics_m: np.ndarray, pairs: np.ndarray, unit_xyz: np.ndarray, speed_of_sound_m_s: float) -> np.ndarray:
+    """Far-field TDoA ``tau_ij = -(p_i - p_j) . u / c`` in seconds [shape=(n_pairs,)]."""
+    d = mics_m[pairs[:, 0]] - mics_m[pairs[:, 1]]
+    return -(d @ np.asarray(unit_xyz, dtype=float)) / speed_of_sound_m_s
+
+
+def _check_planar(geometry: ArrayGeometry) -> None:
+    if not geometry.is_planar:
+        raise ConfigError(
+            f"geometry {geometry.name}: microphones span {np.ptp(geometry.mics_m[:, 2]) * 1e3:.1f} mm in z; "
+            "the DoA stage needs a planar array (all mics at one z in the array frame)"
+        )
+
+
+def ls_doa(
+    pair_diff_m: np.ndarray,
+    tdoa_s: np.ndarray,
+    speed_of_sound_m_s: float,
+    *,
+    weights: np.ndarray | None = None,
+) -> tuple[float, float, np.ndarray]:
+    """Least-squares far-field direction from pair TDoAs of a planar array.
+
+    Solves ``min_v sum_p w_p (d_p . v + c tau_p)^2`` over the in-plane direction
+    ``v`` (``d_p = (p_i - p_j)_xy``, metres [shape=(n_pairs, 2 or 3)]). Returns
+    ``(azimuth_rad, elevation_rad, v)``: azimuth = atan2(v_y, v_x), elevation =
+    arccos(min(|v|, 1)) on the +z side. Needs pairs spanning the plane (rank 2).
+    """
+    d = np.asarray(pair_diff_m, dtype=float)[:, :2]
+    b = -speed_of_sound_m_s * np.asarray(tdoa_s, dtype=float)
+    w = np.ones(len(b)) if weights is None else np.asarray(weights, dtype=float)
+    a = (d * w[:, None]).T @ d
+    if np.linalg.cond(a) > 1e8:
+        raise AudioFormatError("the microphone pairs left do not span the array plane; no direction")
+    v = np.linalg.solve(a, (d * w[:, None]).T @ b)
+    return _angles(v) + (v,)
+
+
+def _angles(v: np.ndarray) -> tuple[float, float]:
+    r = float(np.hypot(v[0], v[1]))
+    return float(np.arctan2(v[1], v[0])), float(np.arccos(min(r, 1.0)))
+
+
+def doa_eq2(tau_31_s: float, tau_42_s: float, *, diagonal_m: float, speed_of_sound_m_s: float) -> tuple[float, float]:
+    """The paper's eq. 2 for a square 4-mic array: ``(azimuth_rad, elevation_rad)``.
+
+    ``tan(alpha) = tau_42 / tau_31``, ``sin(phi) = (c/d) sqrt(tau_42^2 + tau_31^2)``,
+    elevation = pi/2 - phi. With tau_ij = t_i - t_j (arrival-time difference, the
+    convention of this module) and M1..M4 on the -x, -y, +x, +y axes (ReSpeaker 4-mic
+    order), the quadrant is that of (-tau_31, -tau_42).
+    """
+    az = float(np.arctan2(-tau_42_s, -tau_31_s))
+    s = speed_of_sound_m_s / diagonal_m * float(np.hypot(tau_31_s, tau_42_s))
+    phi = float(np.arcsin(min(s, 1.0)))
+    return az, float(np.pi / 2 - phi)
+
+
+def _phat(c: np.ndarray, beta: float) -> np.ndarray:
+    mag = np.abs(c)
+    floor = 1e-12 * (mag.max() + 1e-300)
+    if beta == 1.0:
+        return c / (mag + floor)
+    return c / (mag + floor) ** beta
+
+
+def _gcc_table(cw: np.ndarray, n_fft: int, lmax: int) -> np.ndarray:
+    """GCC at integer lags -lmax..lmax of weighted cross-spectra [shape=(n_pairs, 2 lmax + 1)]."""
+    r = sfft.irfft(cw, n_fft, axis=-1)
+    idx = np.arange(-lmax, lmax + 1)
+    return r[:, idx % n_fft] * (n_fft / 2.0)
+
+
+def _gcc_peaks(
+    cw: np.ndarray, n_fft: int, max_lag: np.ndarray, norm: np.ndarray, *, lmax: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Peak lag (fractional samples, parabola), normalised height and the lag table."""
+    if lmax is None:
+        lmax = int(np.ceil(max_lag.max())) + 2
+    seg = _gcc_table(cw, n_fft, lmax)
+    idx = np.arange(-lmax, lmax + 1)
+    lags = idx.astype(float)
+    allowed = np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0)
+    segm = np.where(allowed, seg, -np.inf)
+    k = np.argmax(segm, axis=1)
+    k = np.clip(k, 1, len(idx) - 2)
+    rows = np.arange(len(k))
+    y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
+    den = y0 - 2 * y1 + y2
+    delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+    delta = np.clip(delta, -0.5, 0.5)
+    height = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(norm, 1e-300)
+    return lags[k] + delta, height, seg
+
+
+def gcc_phat(
+    x_i: np.ndarray,
+    x_j: np.ndarray,
+    sample_rate_hz: float,
+    *,
+    max_tau_s: float,
+    band_hz: tuple[float, float] = (0.0, np.inf),
+    phat_beta: float = 1.0,
+) -> tuple[float, float]:
+    """GCC-PHAT delay of one pair: ``(tau_s, height)`` with tau_s = t_i - t_j.
+
+    Hann-windowed, band-limited to ``band_hz``, searched over ``|tau| <= max_tau_s``,
+    parabolic sub-sample peak; ``height`` is the peak of the normalised GCC (1 for a
+    perfectly coherent pair, ~0 for unrelated noise). The same code as
+    :class:`DoaEstimator` uses for every pair.
+    """
+    x = np.stack([np.asarray(x_i, float), np.asarray(x_j, float)])
+    n = x.shape[1]
+    max_lag = max_tau_s * sample_rate_hz
+    n_fft = sfft.next_fast_len(n + 2 * int(np.ceil(max_lag)) + 4, real=True)
+    w = np.hanning(n + 2)[1:-1]
+    spec = sfft.rfft((x - x.mean(axis=1, keepdims=True)) * w, n_fft, axis=-1)
+    f = np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz)
+    band = ((f >= band_hz[0]) & (f <= band_hz[1])).astype(float)
+    cw = _phat(spec[0] * np.conj(spec[1]), phat_beta)[None, :] * band[None, :]
+    norm = np.array([band.sum()])
+    lag, h, _ = _gcc_peaks(cw, n_fft, np.array([max_lag]), norm)
+    return float(lag[0] / sample_rate_hz), float(h[0])
+
+
+class DoaEstimator:
+    """GCC-PHAT + least-squares (+ SRP-PHAT Newton) DoA for one planar array.
+
+    Precomputes pairs, band weights and FFT sizes for frames of ``n_samples``; call
+    :meth:`estimate` per frame ``[shape=(n_mics, n_samples)]``.
+    """
+
+    def __init__(
+        self,
+        geometry: ArrayGeometry,
+        *,
+        sample_rate_hz: float,
+        speed_of_sound_m_s: float,
+        n_samples: int,
+        config: DoaConfig = DoaConfig(),
+    ) -> None:
+        _check_planar(geometry)
+        self.geometry = geometry
+        self.fs = float(sample_rate_hz)
+        self.c = float(speed_of_sound_m_s)
+        self.config = config
+        self.n_samples = int(n_samples)
+        mics = np.asarray(geometry.mics_m, float)
+        self.pairs = array_pairs(geometry.n_mics)
+        self.diff_m = mics[self.pairs[:, 0], :2] - mics[self.pairs[:, 1], :2]
+        self.dist_m = np.hypot(self.diff_m[:, 0], self.diff_m[:, 1])
+        if np.any(self.dist_m < 1e-4):
+            raise ConfigError(f"geometry {geometry.name}: two microphones at the same place")
+        self.max_lag = self.dist_m / self.c * self.fs
+        pad = 2 * int(np.ceil(self.max_lag.max())) + 4
+        self.n_fft = sfft.next_fast_len(max(config.fft_oversample, 1) * self.n_samples + pad, real=True)
+        self.window = np.hanning(self.n_samples + 2)[1:-1]
+        f = np.fft.rfftfreq(self.n_fft, 1.0 / self.fs)
+        lo, hi = config.band_hz
+        hi = min(hi, 0.45 * self.fs)
+        self.bins = np.nonzero((f >= lo) & (f <= hi))[0]
+        if len(self.bins) < 4:
+            raise ConfigError(f"DoA band {config.band_hz} Hz holds fewer than 4 bins at {self.fs:g} Hz")
+        fb = f[self.bins]
+        self.omega = 2 * np.pi * fb
+        alias_hz = self.c / (2 * self.dist_m)
+        top = np.minimum(alias_hz, config.coarse_max_hz)
+        self.coarse_w = (fb[None, :] <= top[:, None]).astype(float)
+        self.coarse_norm = self.coarse_w.sum(axis=1)
+        self.lmax = int(np.ceil(self.max_lag.max())) + 2
+        step = config.grid_step
+        gx = np.arange(-1.0, 1.0 + 1e-9, step)
+        vx, vy = np.meshgrid(gx, gx, indexing="ij")
+        inside = vx**2 + vy**2 <= 1.0 + 1e-9
+        self.grid_v = np.stack([vx[inside], vy[inside]], axis=1)
+        lag = -(self.grid_v @ self.diff_m.T) / self.c * self.fs + self.lmax  # (G, P) in table units
+        i0 = np.clip(np.floor(lag).astype(int), 0, 2 * self.lmax - 1)
+        self.grid_frac = lag - i0
+        self.grid_i0 = i0 + (2 * self.lmax + 1) * np.arange(len(self.pairs))[None, :]
+
+    def spectra(self, frame: np.ndarray) -> np.ndarray:
+        """Hann-windowed spectra of the DC-free frame, drone band only [shape=(n_mics, n_bins)]."""
+        x = frame - frame.mean(axis=1, keepdims=True)
+        return sfft.rfft(x * self.window, self.n_fft, axis=-1)[:, self.bins]
+
+    def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
+        """DoA from band spectra (:meth:`spectra`); ``live`` masks microphones to ignore.
+
+        Returns None when the live microphones cannot span the plane.
+        """
+        pairs_ok = np.ones(len(self.pairs), bool)
+        if live is not None:
+            pairs_ok = live[self.pairs[:, 0]] & live[self.pairs[:, 1]]
+        sel = np.nonzero(pairs_ok)[0]
+        if len(sel) < 2:
+            return None
+        p = self.pairs[sel]
+        c_hat = _phat(spec[p[:, 0]] * np.conj(spec[p[:, 1]]), self.config.phat_beta)
+        # per-pair peaks, band-limited below each pair's aliasing limit
+        full = np.zeros((len(sel), self.n_fft // 2 + 1), complex)
+        full[:, self.bins] = c_hat * self.coarse_w[sel]
+        lag, height, table = _gcc_peaks(full, self.n_fft, self.max_lag[sel], self.coarse_norm[sel], lmax=self.lmax)
+        tau = lag / self.fs
+        wts = np.clip(height, 0.02, 1.0) ** 2
+        d = self.diff_m[sel]
+        try:
+            _, _, v = ls_doa(d, tau, self.c, weights=wts)
+        except AudioFormatError:
+            return None
+        if self.config.method == "srp":
+            full[:, self.bins] = c_hat
+            v = self._grid_start(_gcc_table(full, self.n_fft, self.lmax), sel, v)
+        if self.config.refine:
+            v = self._refine(c_hat, d, v)
+        r = float(np.hypot(*v))
+        if r > 1.0:
+            v = v / r
+        az, el = _angles(v)
+        resid = float(np.sqrt(np.mean((tau + (d @ v) / self.c) ** 2)))
+        sharp = float(np.mean(np.clip(height, 0.0, 1.0)))
+        # quality: coherence of the pairs, discounted by the misfit (0.25 sample scale)
+        q = sharp * float(np.exp(-((resid * self.fs / 0.5) ** 2)))
+        return DoaEstimate(az, el, float(np.clip(q, 0.0, 1.0)), sharpness=sharp, residual_s=resid)
+
+    def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray) -> np.ndarray:
+        """Best of the LS answer and the coarse SRP grid (linear interpolation of the lag table)."""
+        full = np.zeros((len(self.pairs), table.shape[1]))
+        full[sel] = table
+        flat = full.ravel()
+        i0 = self.grid_i0
+        fr = self.grid_frac
+        srp = (flat[i0] * (1.0 - fr) + flat[i0 + 1] * fr).sum(axis=1)
+        k = int(np.argmax(srp))
+        # score the LS answer the same way
+        lag = -(self.diff_m @ v_ls) / self.c * self.fs + self.lmax
+        j0 = np.clip(np.floor(lag).astype(int), 0, 2 * self.lmax - 1)
+        f = lag - j0
+        rows = np.arange(len(self.pairs))
+        s_ls = float((full[rows, j0] * (1 - f) + full[rows, j0 + 1] * f).sum())
+        return v_ls if s_ls >= srp[k] else self.grid_v[k].copy()
+
+    def _response(self, c_hat: np.ndarray, d: np.ndarray, v: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        tau = -(d @ v) / self.c
+        e = c_hat * np.exp(1j * np.outer(tau, self.omega))
+        re = e.real
+        im = e.imag
+        j = float(re.sum())
+        g_tau = -(im @ self.omega)
+        h_tau = -(re @ (self.omega**2))
+        grad = -(d.T @ g_tau) / self.c
+        hess = (d.T * h_tau) @ d / self.c**2
+        return j, grad, hess
+
+    def _refine(self, c_hat: np.ndarray, d: np.ndarray, v0: np.ndarray) -> np.ndarray:
+        v = v0.copy()
+        j0, grad, hess = self._response(c_hat, d, v)
+        best = (j0, v.copy())
+        for _ in range(self.config.refine_iterations):
+            evals = np.linalg.eigvalsh(hess)
+            if evals.max() >= 0:  # not at a maximum's basin: leave the LS answer
+                break
+            step = -np.linalg.solve(hess, grad)
+            if np.hypot(*step) > 0.2:
+                break
+            v = v + step
+            r = np.hypot(*v)
+            if r > 1.0:
+                v = v / r
+            j, grad, hess = self._response(c_hat, d, v)
+            if j < best[0]:
+                break
+            best = (j, v.copy())
+            if np.hypot(*step) < 1e-6:
+                break
+        return best[1]

@@ -1,0 +1,109 @@
+"""Input checks, band level and SNR of a window.
+
+Level: ``L = 10 log10(mean(x_band^2) / p_ref^2)`` over ``band_hz`` (default 50 Hz to
+8 kHz, the drone band), ``p_ref`` = 20 uPa for pascal input (dB SPL) or 1.0 for full
+scale (dBFS, 0 dBFS = rms 1.0, so a full-scale sine is -3 dBFS). Computed from the Hann-
+windowed spectrum by Parseval: ``mean(x^2) ~= 2 sum_band |X_k|^2 / (n_fft sum w^2)``.
+
+SNR: tonal power of the BPF family's matched harmonic peaks (each a Hann main lobe of
+1.5 bins equivalent noise bandwidth of the unpadded window) over the noise-floor power
+in the same band, in dB; ``nan`` when no tone was found.
+
+Input checks (defined behaviour for bad input, each a flag on the Observation):
+``"nan"`` non-finite samples are replaced by 0 (a channel more than half non-finite is
+dead); ``"dc_offset"`` a channel mean above half its rms (the mean is removed);
+``"clipped"`` more than ``clip_fraction`` of a channel's samples sit at its peak magnitude;
+``"dead_mic"`` a channel ``dead_mic_db`` below the median channel (or constant) is left out
+of the DoA pairs and the BPF reference; ``"silent"`` every channel below the silence level:
+no DoA and no BPF; ``"short"`` fewer samples than a window: zero-padded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft as sfft
+
+from aim_mav.records import BpfEstimate
+
+__all__ = ["InputCheck", "check_input", "band_level_db", "snr_db"]
+
+
+@dataclass(frozen=True)
+class InputCheck:
+    audio: np.ndarray          # cleaned, DC-free, padded [shape=(n_mics, n_window)]
+    live: np.ndarray           # bool per microphone
+    reference: int             # the live microphone the BPF listens to
+    flags: frozenset[str]
+
+
+def check_input(
+    x: np.ndarray, *, n_window: int, p_ref: float, silence_db: float, dead_mic_db: float, clip_fraction: float
+) -> InputCheck:
+    """Clean one frame and name its defects (see the module docstring)."""
+    flags: set[str] = set()
+    n_mics, n = x.shape
+    finite = np.isfinite(x)
+    bad_ch = np.zeros(n_mics, bool)
+    if not finite.all():
+        flags.add("nan")
+        bad_ch = finite.mean(axis=1) < 0.5
+        x = np.where(finite, x, 0.0)
+    if n < n_window:
+        flags.add("short")
+        x = np.concatenate([x, np.zeros((n_mics, n_window - n))], axis=1)
+        n_eff = max(n, 1)
+    else:
+        n_eff = n
+    mean = x[:, :n_eff].mean(axis=1, keepdims=True) if n > 0 else np.zeros((n_mics, 1))
+    xc = x.copy()
+    xc[:, :n_eff] -= mean
+    rms = np.sqrt(np.mean(xc[:, :n_eff] ** 2, axis=1)) if n > 0 else np.zeros(n_mics)
+    if np.any(np.abs(mean[:, 0]) > 0.5 * rms + 1e-12 * p_ref):
+        flags.add("dc_offset")
+    peak = np.max(np.abs(x[:, :n_eff]), axis=1) if n > 0 else np.zeros(n_mics)
+    if n > 0:
+        at_peak = np.mean(np.abs(x[:, :n_eff]) >= 0.999 * peak[:, None], axis=1)
+        if np.any((peak > 0) & (at_peak > clip_fraction) & (rms > 0)):
+            flags.add("clipped")
+    level = 20 * np.log10(np.maximum(rms, 1e-300) / p_ref)
+    silent_ch = level < silence_db
+    if silent_ch.all():
+        flags.add("silent")
+        return InputCheck(xc, ~silent_ch, 0, frozenset(flags))
+    med = np.median(level[~silent_ch]) if (~silent_ch).any() else -np.inf
+    dead = bad_ch | silent_ch | (level < med + dead_mic_db) | (rms == 0)
+    if dead.any() and n_mics > 1:
+        flags.add("dead_mic")
+    live = ~dead
+    ref = int(np.argmax(live)) if live.any() else 0
+    return InputCheck(xc, live, ref, frozenset(flags))
+
+
+def band_level_db(x: np.ndarray, sample_rate_hz: float, *, p_ref: float, band_hz: tuple[float, float] = (50.0, 8000.0)) -> float:
+    """Band level of one channel in dB re ``p_ref`` (Parseval on the Hann spectrum)."""
+    n = len(x)
+    w = np.hanning(n + 2)[1:-1]
+    n_fft = sfft.next_fast_len(n, real=True)
+    p = np.abs(sfft.rfft(x * w, n_fft)) ** 2
+    f = np.arange(len(p)) * sample_rate_hz / n_fft
+    m = (f >= band_hz[0]) & (f <= band_hz[1])
+    power = 2.0 * p[m].sum() / (n_fft * np.sum(w**2))
+    return float(10 * np.log10(max(power, 1e-300) / p_ref**2))
+
+
+def snr_db(peaks, bpf: BpfEstimate, band: tuple[int, int] | None) -> float:
+    """Tonal-to-noise ratio in dB of the matched BPF harmonics (``nan`` without a tone)."""
+    if peaks is None or band is None or not np.isfinite(bpf.bpf_hz) or len(peaks.freq_hz) == 0:
+        return float("nan")
+    f0 = bpf.bpf_hz
+    k = np.round(peaks.freq_hz / f0)
+    near = (k >= 1) & (np.abs(peaks.freq_hz - k * f0) <= np.maximum(peaks.lobe_hz, 0.03 * k * f0))
+    if not near.any():
+        return float("nan")
+    enbw_bins = 1.5 * peaks.lobe_hz / 2.0 / peaks.bin_hz
+    tonal = peaks.power[near].sum() * enbw_bins
+    lo, hi = band
+    noise = peaks.floor[lo:hi].sum()
+    return float(10 * np.log10(max(tonal, 1e-300) / max(noise, 1e-300)))

@@ -1,0 +1,10 @@
+"""Front-end test helpers: make the test-only synthesiser importable as ``frontend_synth``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.insert(0, _HERE)
