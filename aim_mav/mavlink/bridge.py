@@ -81,6 +81,11 @@ def load_signing_key(path: str | Path) -> bytes:
     return key
 
 
+def _reject_unsigned(_mav: Any, _msg_id: int) -> bool:
+    """Signing on: an unsigned (or badly signed) incoming message is refused, and counted."""
+    return False
+
+
 @dataclass(frozen=True)
 class OutputSpec:
     """One link: ``role`` "autopilot" gets external nav, origin and timesync; "gcs" gets ADSB
@@ -241,7 +246,8 @@ class Bridge:
             for s in specs:
                 rx = new_mav(system_id, self.component_id)
                 if signing_key is not None:
-                    self._setup_signing(rx)  # allow_unsigned_callback None: unsigned rejected
+                    self._setup_signing(rx)
+                    rx.signing.allow_unsigned_callback = _reject_unsigned
                 self._outputs.append(_Output(s, open_transport(s.url), rx))
         except LinkError:
             for o in self._outputs:
@@ -328,7 +334,10 @@ class Bridge:
         """Send one estimate (see the module docstring for when it is *not* sent, and why)."""
         m = mavlink()
         with self._state_lock:
-            now_s = self.clock.peek_s()
+            # the timestamp is taken first and the rate decided on it, so the spacing the
+            # autopilot sees in time_usec is exactly the spacing enforced here
+            usec = self.clock.now_us()
+            now_s = usec * 1e-6
             self._check_lost(now_s)
             tr = self._tracks.setdefault(e.track_id, _TrackState())
             finite = all(math.isfinite(x) for x in (*e.position_m, e.t_s))
@@ -370,7 +379,6 @@ class Bridge:
             if not targets:
                 return self._drop("not ready")
             self._last_nav_clock_s = now_s
-            usec = self.clock.now_us()
             rc = (e.reset_counter + self._resets) % 256
             msgs = encode_estimate(e, time_usec=usec, reset_counter=rc, flavor=self.flavor,
                                    messages=self.messages, origin=self.origin)
@@ -415,6 +423,7 @@ class Bridge:
                 rx = new_mav(self.system_id, self.component_id)
                 if self.signing_key is not None:
                     self._setup_signing(rx)
+                    rx.signing.allow_unsigned_callback = _reject_unsigned
                 rx.signing.reject_count = o.rx.signing.reject_count
                 o.rx = rx
                 continue
@@ -452,7 +461,7 @@ class Bridge:
                             self._events.append(f"peer {src} back on {o.spec.url}")
                 o.last_hb_mono = now
         elif t == "SYSTEM_TIME" and src == o.peer_system:
-            if o.last_boot_ms is not None and msg.time_boot_ms + 1000 < o.last_boot_ms:
+            if o.last_boot_ms is not None and msg.time_boot_ms < o.last_boot_ms:  # the boot clock went back
                 self._peer_reset(o, f"peer {src} rebooted (time_boot_ms went back)")
                 o.reboots += 1
             o.last_boot_ms = msg.time_boot_ms
@@ -537,6 +546,14 @@ class Bridge:
             self._send(m.MAVLink_timesync_message(tc1=0, ts1=ts1), [o])
 
     # -- status ------------------------------------------------------------------------------
+    def local_ports(self) -> tuple[int | None, ...]:
+        """The local UDP/TCP port of each output (where its replies, or anyone, reach us)."""
+        return tuple(getattr(o.transport, "local_port", lambda: None)() for o in self._outputs)
+
+    def alive(self) -> bool:
+        """True while every link thread runs."""
+        return bool(self._threads) and all(t.is_alive() for t in self._threads)
+
     def status(self) -> BridgeStatus:
         now = time.monotonic()
         outs = tuple(

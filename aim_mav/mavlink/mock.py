@@ -146,6 +146,7 @@ class MockAutopilot:
                 m.signing.link_id = 1
                 m.signing.timestamp = int((time.time() - 1420070400) * 1e5)
             self._mav.signing.sign_outgoing = True
+            self._rx.signing.allow_unsigned_callback = lambda _mav, _msg_id: False  # refuse, and count
         self._boot_mono = time.monotonic()
         self._next_hb = 0.0
         self._next_slow = 0.0
