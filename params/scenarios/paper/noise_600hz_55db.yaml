@@ -1,0 +1,7 @@
+# Paper Sec. 6.3, Fig. 13: the 10 m LoS square with a loudspeaker 2 m from the array
+# playing noise centred on 600 Hz (100 Hz wide) at 55 dB SPL (at 1 m from the speaker).
+base: square_10m_los.yaml
+name: noise_600hz_55db
+noise:
+  interferers:
+    - {kind: band, frequency_hz: 600.0, bandwidth_hz: 100.0, spl_1m_db: 55.0, position_m: [11.0, 0.8, 1.0]}
