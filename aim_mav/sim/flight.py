@@ -2,8 +2,8 @@
 
 The plan is a list of :class:`Segment` (hover, vertical, horizontal, yaw, and the combined
 ``move``: a straight 3-D leg with an optional simultaneous yaw). Each segment's path
-coordinate follows a raised-cosine velocity profile (continuous acceleration, bounded
-jerk): accelerating for ``t_a = pi V / (2 a_max)``, cruising at V, decelerating.
+coordinate accelerates with ``a = A sin^2(pi t / t_a)`` (continuous jerk) for
+``t_a = 2 V / a_max``, cruises at V and decelerates symmetrically.
 
 From the trajectory the model computes, per control step (inverse dynamics):
 
@@ -126,29 +126,40 @@ class FlightState:
 
 
 def _profile(length: float, v_max: float, a_max: float) -> tuple[float, float, float]:
-    """(cruise speed V, accel time t_a, total time) of a raised-cosine profile over ``length``."""
+    """(cruise speed V, accel time t_a, total time) of the sin^2 profile over ``length``.
+
+    Acceleration ``a(t) = A sin^2(pi t / t_a)`` with ``A = 2 V / t_a`` (peak a_max, so
+    ``t_a = 2 V / a_max``): jerk is continuous, so the attitude (tilt ~ acceleration) and
+    the torques that drive it (~ its second derivative) stay finite. Distance while
+    accelerating: V t_a / 2.
+    """
     if length <= 0.0:
         return 0.0, 0.0, 0.0
     v = v_max
-    t_a = math.pi * v / (2.0 * a_max)
-    if v * t_a > length:  # too short to reach v_max: L = V t_a = pi V^2 / (2 a)
-        v = math.sqrt(2.0 * a_max * length / math.pi)
-        t_a = math.pi * v / (2.0 * a_max)
+    t_a = 2.0 * v / a_max
+    if v * t_a > length:  # too short to reach v_max: L = V t_a = 2 V^2 / a
+        v = math.sqrt(0.5 * a_max * length)
+        t_a = 2.0 * v / a_max
     t_c = (length - v * t_a) / v
     return v, t_a, 2.0 * t_a + t_c
 
 
+def _s_acc(t: np.ndarray, v: float, t_a: float) -> np.ndarray:
+    """Distance covered after t in [0, t_a] of the sin^2 acceleration phase."""
+    a = 2.0 * v / t_a
+    w = 2.0 * math.pi / t_a
+    return a * (0.25 * t * t + (np.cos(w * t) - 1.0) / (2.0 * w * w))
+
+
 def _path(t: np.ndarray, v: float, t_a: float, total: float) -> np.ndarray:
-    """Path coordinate s(t) for the raised-cosine profile (0 at t=0, V t_a + V t_c at the end)."""
+    """Path coordinate s(t): sin^2 acceleration, cruise at V, mirrored deceleration."""
     if total <= 0.0:
         return np.zeros_like(t)
-    w = math.pi / t_a
-    acc = 0.5 * v * (t - np.sin(w * t) / w)
-    s_a = 0.5 * v * t_a
     t_c = total - 2.0 * t_a
-    cru = s_a + v * (t - t_a)
-    td = t - t_a - t_c
-    dec = s_a + v * t_c + v * td - 0.5 * v * (td - np.sin(w * td) / w)
+    length = v * t_a + v * t_c
+    acc = _s_acc(np.clip(t, 0.0, t_a), v, t_a)
+    cru = 0.5 * v * t_a + v * (t - t_a)
+    dec = length - _s_acc(np.clip(total - t, 0.0, t_a), v, t_a)
     return np.where(t < t_a, acc, np.where(t < t_a + t_c, cru, dec))
 
 
@@ -166,7 +177,7 @@ def _segment_time(seg: Segment, p: FlightParams) -> tuple[float, tuple, tuple]:
 
 
 def _stretch(length: float, total: float, a_max: float) -> tuple[float, float, float]:
-    """Raised-cosine profile covering ``length`` in exactly ``total`` with t_a = total / 4."""
+    """sin^2 profile covering ``length`` in exactly ``total`` with t_a = total / 4."""
     t_a = total / 4.0
     v = length / (total - t_a)
     return v, t_a, total
