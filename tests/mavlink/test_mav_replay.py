@@ -1,0 +1,84 @@
+"""``aim-mav replay``: a recording (truth + seeded noise stand-in) or a track CSV, to a mock autopilot."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from aim_mav.cli import main
+from aim_mav.errors import ConfigError
+from aim_mav.formats import write_track
+from aim_mav.mavlink.mock import MockAutopilot
+from aim_mav.mavlink.tlog import read_tlog
+from aim_mav.runtime.cmd_replay import estimates_for_recording, estimates_from_track
+
+from .conftest import estimates_from_truth, make_truth
+
+
+@pytest.fixture
+def recording(tmp_path, origin):
+    make_truth(tmp_path / "truth.csv", duration_s=10.0)
+    (tmp_path / "a1.wav").write_bytes(b"")  # the stand-in never opens audio
+    m = {
+        "sample_rate_hz": 48000,
+        "origin": {"lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg, "alt_m": origin.alt_m},
+        "arrays": [{"id": "a1", "geometry": "respeaker_4mic", "position_m": [0, 0, 0], "wav": "a1.wav",
+                    "channels": [0, 1, 2, 3]}],
+    }
+    path = tmp_path / "manifest.yaml"
+    path.write_text(yaml.safe_dump(m))
+    return path
+
+
+def test_stand_in_is_seeded_and_close_to_truth(recording, caplog):
+    a = list(estimates_for_recording(recording, seed=3))
+    b = list(estimates_for_recording(recording, seed=3))
+    assert "stand-in" in caplog.text
+    assert len(a) == 300 and [x.position_m for x in a] == [x.position_m for x in b]
+    from aim_mav.formats import read_truth
+
+    truth = read_truth(recording.parent / "truth.csv")
+    err = np.array([x.position_m for x in a]) - truth.position_at([x.t_s for x in a])
+    assert np.std(err[:, 0]) == pytest.approx(0.10, rel=0.2)
+    assert np.std(err[:, 2]) == pytest.approx(0.20, rel=0.2)
+
+
+def test_replay_to_mock_all_accepted_with_tlog(recording, tmp_path, capsys):
+    tlog = tmp_path / "r.tlog"
+    with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot") as ap:
+        rc = main(["replay", str(recording), "--mavlink", ap.connect_url, "--tlog", str(tlog), "--wait-s", "3"])
+        import time
+
+        time.sleep(0.2)
+        r = ap.report()
+    assert rc == 0
+    assert r.n_accepted == 600 and r.n_rejected == 0
+    out = capsys.readouterr().out
+    assert "replay: 300 of 300 estimates sent" in out
+    assert sum(1 for x in read_tlog(tlog) if x.msg_type == "VISION_POSITION_ESTIMATE") == 300
+
+
+def test_replay_track_csv_px4(recording, tmp_path, rng, truth):
+    track = tmp_path / "track.csv"
+    write_track(track, estimates_from_truth(truth, rng, t_end_s=5.0))
+    est = list(estimates_from_track(track))
+    assert len(est) == 150 and est[0].covariance[0, 0] == pytest.approx(0.05**2, rel=0.01)
+    with MockAutopilot("tcpin:127.0.0.1:0", flavor="px4") as ap:
+        assert main(["replay", str(recording), "--mavlink", ap.connect_url, "--flavor", "px4", "--track", str(track),
+                     "--wait-s", "3"]) == 0
+        import time
+
+        time.sleep(0.2)
+        r = ap.report()
+    assert r.accepted == {"ODOMETRY": 150} and r.n_rejected == 0
+
+
+def test_replay_errors(recording, tmp_path, capsys):
+    assert main(["replay", str(recording), "--mavlink", "udpout:127.0.0.1:9", "--wait-s", "0.3"]) == 2
+    assert "no autopilot heartbeat within 0 s" in capsys.readouterr().err
+    assert main(["replay", str(recording), "--mavlink", "udpout:127.0.0.1:9", "--origin", "north"]) == 2
+    assert "expected LAT,LON,ALT" in capsys.readouterr().err
+    (recording.parent / "truth.csv").unlink()
+    with pytest.raises(ConfigError, match="no truth.csv beside the manifest"):
+        next(estimates_for_recording(recording))
