@@ -317,6 +317,12 @@ class Bridge:
             self._sent[msg.get_type()] += 1
         return n
 
+    def send_message(self, msg: Any, *, role: Literal["autopilot", "gcs", "all"] = "autopilot") -> int:
+        """Send any pymavlink message object (e.g. COMMAND_LONG) to the outputs of ``role``;
+        it is stamped with our ids, signed if signing is on, and logged. Returns outputs written."""
+        outs = [o for o in self._outputs if role == "all" or (o.wants_nav if role == "autopilot" else o.wants_gcs)]
+        return self._send(msg, outs)
+
     def statustext(self, text: str, *, severity: int | None = None) -> None:
         """Send STATUSTEXT to every output and remember it in :attr:`BridgeStatus.events`."""
         with self._state_lock:

@@ -98,7 +98,7 @@ class MockAutopilot:
         self, listen: str = "udpin:127.0.0.1:0", *, flavor: str = "ardupilot", system_id: int = 1,
         component_id: int = 1, params: dict[str, float] | None = None, require_origin: bool = True,
         signing_key: bytes | None = None, heartbeat_hz: float = 1.0, tlog: str | None = None,
-        max_step_m: float = 2.0, keep_positions: bool = True,
+        max_step_m: float = 2.0, keep_positions: bool = True, ignore_first_origins: int = 0,
     ) -> None:
         if flavor not in ("ardupilot", "px4"):
             raise ValueError(f"{flavor=} must be 'ardupilot' or 'px4'")
@@ -109,6 +109,7 @@ class MockAutopilot:
         self.heartbeat_hz = heartbeat_hz
         self.signing_key = signing_key
         self.keep_positions = keep_positions
+        self.ignore_first_origins = ignore_first_origins  # simulate lost SET_GPS_GLOBAL_ORIGIN messages
         self.params: dict[str, float] = dict(DEFAULT_PARAMS[flavor] if params is None else params)
         self.checker = ExtNavChecker(flavor, require_origin=require_origin, max_step_m=max_step_m)
         self._transport: Transport = open_transport(listen)
@@ -325,6 +326,8 @@ class MockAutopilot:
                 self._texts.append(f"SET_GPS_GLOBAL_ORIGIN for system {msg.target_system} ignored")
                 return
             self._origin_msgs += 1
+            if self._origin_msgs <= self.ignore_first_origins:
+                return
             if self._origin is None or self.flavor == "px4":   # ArduPilot keeps the first origin
                 self._origin = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
                 self.checker.origin_set = True

@@ -51,3 +51,18 @@ class RawSender:
 
     def close(self) -> None:
         self.t.close()
+
+
+class Listener(RawSender):
+    """A GCS-like endpoint bound on a free UDP port (``udpin``): point a bridge output at :attr:`url`."""
+
+    def __init__(self, *, system_id: int = 255, component_id: int = 190) -> None:
+        super().__init__("udpin:127.0.0.1:0", system_id=system_id, component_id=component_id)
+
+    @property
+    def url(self) -> str:
+        return f"udpout:127.0.0.1:{self.t.local_port()}"
+
+    def heartbeat(self) -> None:
+        m = mavlink()
+        self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 4, 3))
