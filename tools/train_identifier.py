@@ -8,9 +8,10 @@ Data (both optional, at least one):
 * ``--sim``: simulator renders of drone profiles (``--profiles``, default every profile in
   params/drones; ``--exclude`` leaves some out, e.g. to test the "unknown" decision).
   Each render flies a random plan of the four basic motions (hover, vertical, horizontal,
-  yaw; aim_mav.sim.flight) and radiates the rotors' sound (aim_mav.sim.acoustics.rotor_sound)
-  to one microphone 1.5-8 m away, with ambient and microphone noise and, sometimes, the
-  paper's tonal interferers. Train, calibration and test renders use disjoint seeds, so
+  yaw; aim_mav.sim.flight) and radiates the rotors' sound (aim_mav.sim.rotor_sound) as a
+  moving source (aim_mav.sim.propagate, often in a reflecting room) to one microphone
+  1.5-8 m away, with ambient and microphone noise and, sometimes, the paper's tonal
+  interferers and speech. Train, calibration and test renders use disjoint seeds, so
   the held-out renders have their own trajectories, rpm jitter, distances and noise.
 
 Augmentation (aim_mav.identify.dataset.augment): small pitch shifts, added noise at a
@@ -320,22 +321,44 @@ def random_plan(rng: np.random.Generator, profile) -> list:
 def render_sim_clip(profile, seed: int, *, duration_s: float, sample_rate_hz: int) -> np.ndarray:
     """One microphone's pressure (Pa) from a random flight of ``profile`` (seeded).
 
-    Drone at 1.5-8 m (1/r spreading of the 1 m pressure), ambient noise 40-55 dB SPL with
-    a pink-ish tilt, microphone self-noise 35-40 dB SPL, and with probability 0.3 one of
-    the paper's interferer tones (300/600/900 Hz at 50-65 dB).
+    The drone flies :func:`random_plan`; its rotor sound (pascal at 1 m) propagates as a
+    moving source (aim_mav.sim.propagate: delay, 1/r, air absorption) to one microphone
+    placed 1.5-8 m from the start, in a box room with first-order reflections (wall
+    reflection 0.3-0.8) with probability 0.6, else in free field. Added: ambient noise
+    40-55 dB SPL with a pink-ish tilt, microphone self-noise 35-40 dB SPL, with probability
+    0.3 one of the paper's interferer tones (300/600/900 Hz at 50-65 dB) and with
+    probability 0.2 speech-like babble (55-65 dB at 1 m, 1.5-4 m away).
     """
-    from aim_mav.sim import acoustics
+    from aim_mav.config import Room
+    from aim_mav.sim import acoustics, propagate
     from aim_mav.sim.flight import fly
+    from aim_mav.sim.propagation import Trajectory
 
     rng = np.random.default_rng(seed)
     plan = random_plan(rng, profile)
-    st = fly(plan, profile, start_m=(0.0, 0.0, 1.5), start_yaw_deg=float(rng.uniform(0, 360)), rng=rng)
+    st = fly(plan, profile, start_m=(0.0, 0.0, float(rng.uniform(1.0, 2.5))),
+             start_yaw_deg=float(rng.uniform(0, 360)), rng=rng)
     t_off = float(rng.uniform(0.0, max(st.duration_s - duration_s, 0.0)))
     n = int(round(duration_s * sample_rate_hz))
+    lead_s = 0.1                                       # emission before the first sample heard
+    n_src = n + int(lead_s * sample_rate_hz)
     p1m = acoustics.rotor_sound(st.t_s, st.rotor_bpf_hz, profile, sample_rate_hz=sample_rate_hz,
-                                t0_s=t_off, n_samples=n, rng=rng)
+                                t0_s=t_off - lead_s, n_samples=n_src, rng=rng)
     r_m = float(rng.uniform(1.5, 8.0))
-    x = p1m / r_m
+    az = rng.uniform(0, 2 * np.pi)
+    mic = np.array([r_m * math.cos(az), r_m * math.sin(az), float(rng.uniform(0.3, 1.5))])
+    room = None
+    if rng.uniform() < 0.6:
+        pts = np.vstack([st.position_m, mic])
+        lo = pts.min(0) - rng.uniform(0.5, 4.0, 3)
+        hi = pts.max(0) + rng.uniform(0.5, 4.0, 3)
+        lo[2] = 0.0
+        hi[2] = max(hi[2], 3.0)
+        refl = float(rng.uniform(0.3, 0.8))
+        room = Room(tuple(lo), tuple(hi), {s: refl for s in ("floor", "ceiling", "west", "east", "south", "north")})
+    traj = Trajectory(st.t_s, st.position_m)
+    x = propagate(p1m, traj, [mic[None, :]], sample_rate_hz=sample_rate_hz, n_samples=n, speed_of_sound_m_s=343.0,
+                  source_t0_s=t_off - lead_s, out_t0_s=t_off, room=room, reflections=room is not None)[0][0]
     amb = acoustics.coloured_noise(rng, n, sample_rate_hz, slope_db_oct=float(rng.uniform(-5, -2)))[0]
     x = x + acoustics.spl_to_rms_pa(float(rng.uniform(40, 55))) * amb
     x = x + acoustics.spl_to_rms_pa(float(rng.uniform(35, 40))) * rng.standard_normal(n)
@@ -343,6 +366,9 @@ def render_sim_clip(profile, seed: int, *, duration_s: float, sample_rate_hz: in
         f = float(rng.choice([300.0, 600.0, 900.0]))
         t = np.arange(n) / sample_rate_hz
         x = x + acoustics.spl_to_rms_pa(float(rng.uniform(50, 65))) * math.sqrt(2) * np.sin(2 * np.pi * f * t + rng.uniform(0, 6.3))
+    if rng.uniform() < 0.2:
+        sp = acoustics.speech_like(float(rng.uniform(55, 65)), sample_rate_hz=sample_rate_hz, n_samples=n, rng=rng)
+        x = x + sp / float(rng.uniform(1.5, 4.0))
     return x
 
 

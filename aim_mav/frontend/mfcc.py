@@ -30,10 +30,12 @@ in the higher cepstral coefficients.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.fft
 
-__all__ = ["mfcc", "mel_filterbank", "hz_to_mel", "mel_to_hz", "frame_signal"]
+__all__ = ["mfcc", "MfccPlan", "mel_filterbank", "hz_to_mel", "mel_to_hz", "frame_signal"]
 
 _F_SP_HZ = 200.0 / 3.0          # Slaney: Hz per mel below the break
 _MIN_LOG_HZ = 1000.0            # break between the linear and the log part
@@ -91,6 +93,73 @@ def _periodic_hann(win: int) -> np.ndarray:
     return 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(win) / win)
 
 
+@dataclass(frozen=True, eq=False)
+class MfccPlan:
+    """Precomputed window and filterbank for repeated :func:`mfcc` calls with fixed parameters.
+
+    ``MfccPlan.create(sample_rate_hz, **params)(x)`` equals ``mfcc(x, sample_rate_hz, **params)``;
+    the plan keeps only the FFT bins the filters touch (``band``), so the filterbank
+    product is small (and stays off multi-threaded BLAS, which stalls on a busy machine).
+    """
+
+    sample_rate_hz: float
+    n_mfcc: int
+    win: int
+    hop: int
+    window: np.ndarray          # [shape=(win,)] periodic Hann
+    filters_t: np.ndarray       # [shape=(n_band_bins, n_mels)] filterbank, transposed, band only
+    band: slice                 # FFT bins with a non-zero weight
+    amin: float
+    top_db: float | None
+
+    @classmethod
+    def create(
+        cls,
+        sample_rate_hz: float,
+        *,
+        n_mfcc: int = 32,
+        n_mels: int = 64,
+        fmin_hz: float = 50.0,
+        fmax_hz: float = 4000.0,
+        frame_s: float = 0.05,
+        hop_s: float = 0.025,
+        amin: float = 1e-10,
+        top_db: float | None = None,
+    ) -> MfccPlan:
+        """Validate the parameters (see :func:`mfcc`) and precompute; ValueError when out of range."""
+        if not sample_rate_hz > 0:
+            raise ValueError(f"{sample_rate_hz=} must be positive")
+        if not 0.0 <= fmin_hz < fmax_hz <= sample_rate_hz / 2.0:
+            raise ValueError(f"{fmin_hz=} and {fmax_hz=} must satisfy 0 <= fmin_hz < fmax_hz <= {sample_rate_hz / 2.0:g} (Nyquist)")
+        if not 1 <= n_mfcc <= n_mels:
+            raise ValueError(f"{n_mfcc=} must be between 1 and {n_mels=}")
+        win = int(round(frame_s * sample_rate_hz))
+        hop = int(round(hop_s * sample_rate_hz))
+        if win < 2 or hop < 1:
+            raise ValueError(f"{frame_s=} and {hop_s=} give {win} and {hop} samples at {sample_rate_hz:g} Hz; need >= 2 and >= 1")
+        fb = mel_filterbank(sample_rate_hz, win, n_mels=n_mels, fmin_hz=fmin_hz, fmax_hz=fmax_hz)
+        used = np.flatnonzero(fb.any(axis=0))
+        band = slice(int(used[0]), int(used[-1]) + 1) if used.size else slice(0, 1)
+        return cls(float(sample_rate_hz), int(n_mfcc), win, hop, _periodic_hann(win),
+                   np.ascontiguousarray(fb[:, band].T), band, float(amin), top_db)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """MFCC of mono ``x`` [shape=(n_samples,)] -> [shape=(n_mfcc, n_frames)]."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim != 1:
+            raise ValueError(f"x.shape={x.shape}: expected mono audio [shape=(n_samples,)]")
+        frames = frame_signal(x, self.win, self.hop)              # (n_frames, win)
+        if frames.shape[0] == 0:
+            return np.zeros((self.n_mfcc, 0))
+        spec = scipy.fft.rfft(frames * self.window, axis=-1, workers=1)[:, self.band]
+        power = spec.real**2 + spec.imag**2                        # (n_frames, n_band_bins)
+        mel = np.einsum("tk,km->tm", power, self.filters_t)       # no BLAS threads
+        log_mel = 10.0 * np.log10(np.maximum(mel, self.amin))
+        if self.top_db is not None:
+            log_mel = np.maximum(log_mel, log_mel.max() - self.top_db)
+        return scipy.fft.dct(log_mel, type=2, norm="ortho", axis=-1, workers=1)[:, : self.n_mfcc].T.copy()
+
+
 def mfcc(
     x: np.ndarray,
     sample_rate_hz: float,
@@ -129,27 +198,11 @@ def mfcc(
     ------
     ValueError
         On parameters outside the ranges above or ``x`` not one-dimensional.
+
+    For many calls with the same parameters, build an :class:`MfccPlan` once.
     """
-    x = np.asarray(x, dtype=np.float64)
-    if x.ndim != 1:
-        raise ValueError(f"x.shape={x.shape}: expected mono audio [shape=(n_samples,)]")
-    if not sample_rate_hz > 0:
-        raise ValueError(f"{sample_rate_hz=} must be positive")
-    if not 0.0 <= fmin_hz < fmax_hz <= sample_rate_hz / 2.0:
-        raise ValueError(f"{fmin_hz=} and {fmax_hz=} must satisfy 0 <= fmin_hz < fmax_hz <= {sample_rate_hz / 2.0:g} (Nyquist)")
-    if not 1 <= n_mfcc <= n_mels:
-        raise ValueError(f"{n_mfcc=} must be between 1 and {n_mels=}")
-    win = int(round(frame_s * sample_rate_hz))
-    hop = int(round(hop_s * sample_rate_hz))
-    if win < 2 or hop < 1:
-        raise ValueError(f"{frame_s=} and {hop_s=} give {win} and {hop} samples at {sample_rate_hz:g} Hz; need >= 2 and >= 1")
-    frames = frame_signal(x, win, hop)                        # (n_frames, win)
-    if frames.shape[0] == 0:
-        return np.zeros((n_mfcc, 0))
-    spec = np.fft.rfft(frames * _periodic_hann(win), axis=-1)
-    power = spec.real**2 + spec.imag**2                        # (n_frames, n_bins)
-    mel = power @ mel_filterbank(sample_rate_hz, win, n_mels=n_mels, fmin_hz=fmin_hz, fmax_hz=fmax_hz).T
-    log_mel = 10.0 * np.log10(np.maximum(mel, amin))
-    if top_db is not None:
-        log_mel = np.maximum(log_mel, log_mel.max() - top_db)
-    return scipy.fft.dct(log_mel, type=2, norm="ortho", axis=-1)[:, :n_mfcc].T.copy()
+    plan = MfccPlan.create(
+        sample_rate_hz, n_mfcc=n_mfcc, n_mels=n_mels, fmin_hz=fmin_hz, fmax_hz=fmax_hz,
+        frame_s=frame_s, hop_s=hop_s, amin=amin, top_db=top_db,
+    )
+    return plan(x)

@@ -131,6 +131,7 @@ def windows_of(clips: Sequence[Clip], spec: FeatureSpec, classes: Sequence[str],
     the index of the clip each window came from.
     """
     index = {c: i for i, c in enumerate(classes)}
+    plan = spec.mfcc_plan()
     xs, ys, gs = [], [], []
     for ci, clip in enumerate(clips):
         versions = [clip.audio]
@@ -139,7 +140,7 @@ def windows_of(clips: Sequence[Clip], spec: FeatureSpec, classes: Sequence[str],
         for v in versions:
             if v.size < spec.window_samples:
                 continue
-            f = clip_features(v, spec)
+            f = clip_features(v, spec, plan=plan)
             xs.append(f)
             ys.append(np.full(len(f), index[clip.label]))
             gs.append(np.full(len(f), ci))

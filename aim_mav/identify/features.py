@@ -17,7 +17,7 @@ import numpy as np
 from scipy.signal import resample_poly
 
 from aim_mav.errors import AudioFormatError
-from aim_mav.frontend.mfcc import mfcc
+from aim_mav.frontend.mfcc import MfccPlan
 
 __all__ = ["FeatureSpec", "clip_features", "resample_to", "check_mono"]
 
@@ -69,6 +69,13 @@ class FeatureSpec:
     def n_features(self) -> int:
         return self.n_mfcc - (1 if self.drop_c0 else 0)
 
+    def mfcc_plan(self) -> MfccPlan:
+        """The precomputed MFCC of these parameters (build once, call per clip)."""
+        return MfccPlan.create(
+            self.sample_rate_hz, n_mfcc=self.n_mfcc, n_mels=self.n_mels, fmin_hz=self.fmin_hz,
+            fmax_hz=self.fmax_hz, frame_s=self.frame_s, hop_s=self.hop_s,
+        )
+
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
@@ -116,22 +123,20 @@ def resample_to(x: np.ndarray, from_hz: float, to_hz: int) -> np.ndarray:
     return resample_poly(x, frac.numerator, frac.denominator)
 
 
-def clip_features(x: np.ndarray, spec: FeatureSpec) -> np.ndarray:
+def clip_features(x: np.ndarray, spec: FeatureSpec, *, plan: MfccPlan | None = None) -> np.ndarray:
     """Model inputs of a mono clip at ``spec.sample_rate_hz`` [shape=(n_windows, n_frames, n_features)].
 
     MFCC over the whole clip once, then windows of ``n_frames`` frames every
     ``step_frames`` frames: window w covers samples [w * step * hop, w * step * hop + window).
-    A clip shorter than one window is an AudioFormatError.
+    A clip shorter than one window is an AudioFormatError. ``plan``: ``spec.mfcc_plan()``,
+    passed in to save its set-up cost on repeated calls.
     """
     if x.shape[-1] < spec.window_samples:
         raise AudioFormatError(
             f"clip of {x.shape[-1] / spec.sample_rate_hz:.3f} s is shorter than the "
             f"{spec.window_s:g} s the identifier needs for one window"
         )
-    c = mfcc(
-        x, spec.sample_rate_hz, n_mfcc=spec.n_mfcc, n_mels=spec.n_mels, fmin_hz=spec.fmin_hz,
-        fmax_hz=spec.fmax_hz, frame_s=spec.frame_s, hop_s=spec.hop_s,
-    )
+    c = (plan or spec.mfcc_plan())(x)
     if spec.drop_c0:
         c = c[1:]
     n_total = c.shape[1]

@@ -132,6 +132,7 @@ class Identifier:
         self.spec = spec
         self.classes = classes
         self._cal = calibration
+        self._plan = spec.mfcc_plan()
 
     # -- loading -----------------------------------------------------------------------
     @classmethod
@@ -217,7 +218,7 @@ class Identifier:
                 f"clip of {x.size / self.spec.sample_rate_hz:.3f} s is shorter than the "
                 f"{self.spec.window_s:g} s the identifier needs ({self.path.name})"
             )
-        return clip_features(x, self.spec), resampled
+        return clip_features(x, self.spec, plan=self._plan), resampled
 
     def decide(self, logits: np.ndarray, embeddings: np.ndarray, *, resampled_from_hz: float | None = None) -> Identification:
         """Combine the windows of one clip into an :class:`Identification` (rules in the module docstring)."""

@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Benchmark the drone identifier: speed per second of audio on one core, and accuracy.
+
+Speed (target: <= 2 ms of compute per second of audio, one thread): for clip lengths of
+1, 3 and 10 s, the median over repeats of MFCC features, ONNX inference and the whole
+``Identifier.identify`` call, each divided by the clip length. Accuracy (``--accuracy``):
+held-out simulator renders of every profile the model knows (seeds disjoint from the
+training tool's), and renders of profiles it was not trained on (``--absent``, with a
+model trained with ``--exclude``), printed as a confusion matrix and the share of
+"unknown" answers.
+
+    python tools/bench_identify.py                      # speed of the shipped model
+    python tools/bench_identify.py --accuracy --renders 20
+    python tools/bench_identify.py --model /tmp/m/identifier.onnx --accuracy --absent dji_spark
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")   # one core, as the target says
+
+import numpy as np  # noqa: E402
+
+from aim_mav.identify import Identifier  # noqa: E402
+from aim_mav.identify.features import clip_features  # noqa: E402
+
+
+def _median_ms(fn, repeats: int) -> float:
+    fn()  # warm up
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
+def bench_speed(ident: Identifier, *, repeats: int) -> None:
+    fs = ident.spec.sample_rate_hz
+    rng = np.random.default_rng(0)
+    print(f"speed, one thread, median of {repeats} (model {ident.path.name}, {len(ident.classes)} classes)")
+    print(f"{'clip_s':>7} {'windows':>8} {'mfcc_ms':>9} {'onnx_ms':>9} {'identify_ms':>12} {'ms_per_audio_s':>15}")
+    for dur in (1.0, 3.0, 10.0):
+        t = np.arange(int(dur * fs)) / fs
+        x = 0.1 * np.sin(2 * np.pi * 330.0 * t) + 0.01 * rng.standard_normal(t.size)
+        plan = ident.spec.mfcc_plan()
+        feats = clip_features(x, ident.spec, plan=plan)
+        m = _median_ms(lambda: clip_features(x, ident.spec, plan=plan), repeats)
+        o = _median_ms(lambda: ident.run_features(feats), repeats)
+        a = _median_ms(lambda: ident.identify(x, fs), repeats)
+        print(f"{dur:7.1f} {len(feats):8d} {m:9.3f} {o:9.3f} {a:12.3f} {a / dur:15.3f}")
+    print("target: <= 2 ms per second of audio (issue 6)")
+
+
+def bench_accuracy(ident: Identifier, *, renders: int, absent: list[str], clip_s: float, seed: int) -> None:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import train_identifier as tool  # needs aim_mav.sim only (and torch, imported by the tool)
+
+    from aim_mav.config import load_drone
+    from aim_mav.identify.dataset import BACKGROUND
+
+    known = [c for c in ident.classes if c != BACKGROUND]
+    seeds = range(90000 + seed * 1000, 90000 + seed * 1000 + renders)   # never used by the training tool
+    t0 = time.perf_counter()
+    clips = tool.sim_clips([load_drone(n) for n in known], seeds, duration_s=clip_s, spec=ident.spec, tag="bench")
+    res = tool.identify_clips(ident, clips)
+    print(f"\naccuracy on {len(clips)} held-out renders ({clip_s:g} s, seeds {seeds.start}..{seeds.stop - 1}), "
+          f"{time.perf_counter() - t0:.0f} s")
+    acc = tool.clip_report(res, ident.classes, title="known profiles")
+    print(f"known profiles identified correctly: {100 * acc:.1f} % (target >= 95 %)")
+    if absent:
+        ab = tool.sim_clips([load_drone(n) for n in absent], seeds, duration_s=clip_s, spec=ident.spec, tag="bench")
+        ra = tool.identify_clips(ident, ab)
+        for n in absent:
+            r = [x for x in ra if x.label == n]
+            share = float(np.mean([x.name == "unknown" for x in r]))
+            wrong = sorted({x.name for x in r if x.name != "unknown"})
+            print(f"absent profile {n}: {100 * share:.1f} % 'unknown' of {len(r)} (target >= 90 %); otherwise called {wrong}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--model", type=Path, default=None, help="model .onnx (default: shipped)")
+    ap.add_argument("--repeats", type=int, default=50)
+    ap.add_argument("--accuracy", action="store_true", help="also measure accuracy on held-out simulator renders")
+    ap.add_argument("--renders", type=int, default=10, help="renders per profile for --accuracy")
+    ap.add_argument("--absent", default="", help="comma-separated profiles the model was NOT trained on")
+    ap.add_argument("--clip-s", type=float, default=3.0)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    ident = Identifier.load(args.model, threads=1)
+    bench_speed(ident, repeats=args.repeats)
+    if args.accuracy:
+        bench_accuracy(ident, renders=args.renders, absent=[n for n in args.absent.split(",") if n],
+                       clip_s=args.clip_s, seed=args.seed)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
