@@ -87,16 +87,18 @@ def bpf_spectrum(x: np.ndarray, sample_rate_hz: float, *, pad_factor: int = 4) -
 
 
 def _floor(p: np.ndarray, bin_hz: float, lo_bin: int, hi_bin: int) -> np.ndarray:
-    """Mean noise power: 30th percentile over blocks of ~100 Hz / 0.357, interpolated.
+    """Mean noise power: 30th percentile over blocks of ~100 Hz / 0.49, interpolated.
 
-    For noise alone |X|^2 is exponential, whose 30th percentile is -ln(0.7) = 0.357 of
-    its mean; the percentile ignores the few bins that hold tones.
+    For noise alone |X|^2 of independent bins is exponential (30th percentile = 0.357 of
+    the mean); the 4x zero-padded Hann bins are correlated and smoother, and their 30th
+    percentile is 0.49 of the mean (measured on white noise). The percentile ignores the
+    few bins that hold tones.
     """
     width = max(8, int(round(100.0 / bin_hz)))
     n_blocks = max(1, (hi_bin - lo_bin) // width)
     blocks = p[lo_bin : lo_bin + n_blocks * width].reshape(n_blocks, width)
     kth = int(0.3 * (width - 1))
-    vals = np.partition(blocks, kth, axis=1)[:, kth] / 0.357
+    vals = np.partition(blocks, kth, axis=1)[:, kth] / 0.49
     centres = lo_bin + width * (np.arange(n_blocks) + 0.5)
     floor = np.interp(np.arange(len(p)), centres, vals)
     return np.maximum(floor, 1e-300)
@@ -163,8 +165,16 @@ def estimate_bpf(
     search_hz: tuple[float, float],
     config: BpfConfig = BpfConfig(),
     previous_hz: float | None = None,
+    n_blades: int | None = None,
 ) -> BpfEstimate:
-    """One window's BPF estimate from its peaks (see the module docstring)."""
+    """One window's BPF estimate from its peaks (see the module docstring).
+
+    With ``n_blades`` (from the drone profile) a candidate also scores half the salience
+    of its shaft comb ``j f0 / n`` (j not a multiple of n): every rotor line is a
+    harmonic of the shaft rate, and the BPF is its n-th harmonic, so the candidate that
+    puts the strong odd shaft harmonics (e.g. 3 f_shaft on a 2-blade prop) on its comb wins
+    over one of those lines taken as a BPF.
+    """
     lo, hi = search_hz
     nh = config.n_harmonics
     if len(peaks.freq_hz) == 0:
@@ -178,6 +188,9 @@ def estimate_bpf(
         return BpfEstimate(float("nan"))
     cands = np.unique(np.round(cands, 1))
     scores = _salience_many(peaks, cands, nh, config.max_freq_hz)
+    if n_blades is not None and n_blades > 1:
+        shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
+        scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
     i = int(np.argmax(scores))
     f0 = float(cands[i])
     # octave guard (i): promote a shaft line (no odd harmonics) to its double
@@ -281,8 +294,16 @@ class BpfAnalyzer:
     newest sample by window_s / 2: 25 ms for 50 ms, 100 ms for 200 ms).
     """
 
-    def __init__(self, sample_rate_hz: float, *, search_hz: tuple[float, float] | None = None, config: BpfConfig = BpfConfig()) -> None:
+    def __init__(
+        self,
+        sample_rate_hz: float,
+        *,
+        search_hz: tuple[float, float] | None = None,
+        n_blades: int | None = None,
+        config: BpfConfig = BpfConfig(),
+    ) -> None:
         self.fs = float(sample_rate_hz)
+        self.n_blades = n_blades
         self.config = config
         self.search_hz = tuple(search_hz) if search_hz is not None else config.search_hz
         self.n_window = int(round(config.window_s * self.fs))
@@ -305,7 +326,7 @@ class BpfAnalyzer:
         peaks = find_peaks(p, bin_hz, len(buf), lo_hz=0.45 * lo, hi_hz=min(self.config.max_freq_hz, 0.45 * self.fs), snr_db=self.config.peak_snr_db)
         self.last_peaks = peaks
         self.last_band = (max(1, int(0.45 * lo / bin_hz)), int(min(self.config.max_freq_hz, 0.45 * self.fs) / bin_hz))
-        est = estimate_bpf(peaks, search_hz=self.search_hz, config=self.config, previous_hz=self._prev)
+        est = estimate_bpf(peaks, search_hz=self.search_hz, config=self.config, previous_hz=self._prev, n_blades=self.n_blades)
         if np.isfinite(est.bpf_hz):
             self._prev, self._prev_age = est.bpf_hz, 0
         else:

@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
         raise AudioFormatError(f"{args.audio.name} has {x.shape[0]} channel(s); --channel {args.channel} is not one of 0..{x.shape[0] - 1}")
     drone = load_drone(args.drone, source="--drone") if args.drone else None
     cfg = BpfConfig(window_s=args.bpf_window_s or args.window_s)
-    an = BpfAnalyzer(fs, search_hz=drone.bpf_range_hz if drone else None, config=cfg)
+    an = BpfAnalyzer(fs, search_hz=drone.bpf_range_hz if drone else None, n_blades=drone.n_blades if drone else None, config=cfg)
     out = sys.stdout if args.output == "-" else open(args.output, "w", encoding="utf-8", newline="")
     try:
         out.write("t_s,bpf_hz,n_peaks,peaks_hz\n")

@@ -86,7 +86,7 @@ class FrontEnd:
         )
         search = drone.bpf_range_hz if drone is not None else None
         bcfg = config.bpf
-        self.bpf = BpfAnalyzer(self.fs, search_hz=search, config=bcfg)
+        self.bpf = BpfAnalyzer(self.fs, search_hz=search, n_blades=drone.n_blades if drone else None, config=bcfg)
         self.p_ref = 20e-6 if units == "pascal" else 1.0
         self.silence_db = config.silence_db_spl if units == "pascal" else config.silence_dbfs
 

@@ -102,7 +102,7 @@ def render(
                 tonal[m] += g * 10 ** (shaft_line_db / 20) * np.sin(2 * np.pi * phm / rot.n_blades + phis[0])
     # scale so that total power at 1 m is spl_1m_db, broadband_db below the tonal power
     p1 = P_REF * 10 ** (spl_1m_db / 20)
-    tonal_pow_1m = np.mean(tonal[0] ** 2) * r[0] ** 2
+    tonal_pow_1m = np.mean(tonal[0] ** 2)  # tonal is still the 1 m waveform here
     bb_frac = 10 ** (broadband_db / 10)
     scale = p1 / np.sqrt(tonal_pow_1m * (1 + bb_frac))
     out = tonal * scale / r[:, None]
