@@ -1,0 +1,223 @@
+"""Capture devices without hardware: ALSA ``file`` PCMs fed from recordings, through PortAudio.
+
+Each fake array is an ALSA PCM (in a private config, never the user's ~/.asoundrc)::
+
+    pcm.NAME {
+      type plug
+      slave {
+        pcm { type file  slave.pcm { type null }  file "/dev/null"  infile "FIFO"  format "raw" }
+        format S16_LE  channels N  rate 48000
+      }
+    }
+
+PortAudio lists it like a card (``NAME``, ALSA host API) and captures from it through
+its real ALSA path: each read of the capture stream reads the same number of frames from
+``infile``. What we measured on alsa-lib 1.2.8 / PortAudio 19.6 (Debian 12):
+
+* With a regular file as ``infile``, the ``null`` slave is not paced: capture runs about
+  350x faster than real time, and after the end of the file the stream keeps delivering
+  stale buffer contents (not silence).
+* With a FIFO as ``infile`` the read blocks until data is written, so a writer thread
+  (:class:`FifoFeeder`) paces the capture at real time, can pause it (a stalled device)
+  and loop a recording (a soak). The file plugin issues one ``read()`` per period and does
+  not retry short reads, so the feeder writes exactly one PortAudio block per ``write()``
+  (``chunk_frames`` = the stream's ``blocksize``, ``dtype=int16``, ``latency='low'``);
+  other combinations deliver stale frames in between.
+* A PortAudio stream whose thread is blocked in that read cannot be stopped until the
+  feeder writes again (``Pa_AbortStream`` joins the thread), which is why
+  :class:`aim_mav.audio.live.ArrayCapture` closes streams with a bounded wait.
+
+The config is picked up through ``XDG_CONFIG_HOME`` (alsa-lib reads
+``$XDG_CONFIG_HOME/alsa/asoundrc`` after ``/etc/asound.conf`` and ``~/.asoundrc``); setting
+``ALSA_CONFIG_PATH`` instead replaces alsa.conf and made PortAudio abort. PortAudio
+enumerates devices once, so :func:`fake_alsa_arrays` re-initialises it
+(:func:`aim_mav.audio.devices.rescan`) on entry and on exit.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["FakeArray", "FifoFeeder", "alsa_config", "fake_alsa_arrays", "to_int16_frames"]
+
+_F_SETPIPE_SZ = 1031  # fcntl.F_SETPIPE_SZ (Linux), absent from older Pythons' fcntl
+
+
+@dataclass(frozen=True)
+class FakeArray:
+    """One fake capture device: ALSA PCM ``name`` with ``n_channels`` at ``sample_rate_hz``."""
+
+    name: str
+    n_channels: int
+    sample_rate_hz: int = 48000
+
+
+def alsa_config(devices: Sequence[FakeArray], fifos: Sequence[Path]) -> str:
+    """The asoundrc text defining every fake device over its FIFO."""
+    parts = ["# written by aim_mav.audio.alsa_fake: fake capture arrays fed from FIFOs\n"]
+    for d, f in zip(devices, fifos):
+        if not d.name.replace("_", "").isalnum():
+            raise ValueError(f"device name {d.name!r}: use letters, digits and _ only")
+        parts.append(
+            f"pcm.{d.name} {{\n"
+            f"  type plug\n"
+            f"  slave {{\n"
+            f"    pcm {{ type file  slave.pcm {{ type null }}  file \"/dev/null\"  infile \"{f}\"  format \"raw\" }}\n"
+            f"    format S16_LE  channels {d.n_channels}  rate {d.sample_rate_hz}\n"
+            f"  }}\n"
+            f"  hint {{ show on  description \"aim-mav fake array ({d.n_channels} ch)\" }}\n"
+            f"}}\n"
+        )
+    return "".join(parts)
+
+
+def to_int16_frames(audio: np.ndarray) -> np.ndarray:
+    """Channels-first full-scale float audio [shape=(n_channels, n)] -> int16 [shape=(n, n_channels)]."""
+    x = np.asarray(audio)
+    if x.dtype == np.int16:
+        return np.ascontiguousarray(x.T)
+    return np.ascontiguousarray(np.clip(np.round(x.T * 32768.0), -32768, 32767).astype(np.int16))
+
+
+class FifoFeeder:
+    """Writes int16 frames [shape=(n, n_channels)] into a FIFO at ``speed`` x real time.
+
+    One ``write()`` per ``chunk_frames`` (set it to the capture's blocksize). ``loop``
+    repeats the frames forever; otherwise silence follows them, so a capture stream stays
+    stoppable. :meth:`pause` stops writing for a while (a device that stops delivering);
+    :meth:`stop` ends the thread. ``frames_written`` counts frames handed to the pipe.
+    """
+
+    def __init__(self, fd: int, frames: np.ndarray, *, sample_rate_hz: int, chunk_frames: int = 480,
+                 loop: bool = False, speed: float = 1.0) -> None:
+        if frames.ndim != 2 or frames.dtype != np.int16:
+            raise ValueError(f"frames must be int16 [shape=(n, n_channels)], got {frames.dtype} {frames.shape}")
+        self.fd = fd
+        self.frames = np.ascontiguousarray(frames)
+        self.rate = int(sample_rate_hz)
+        self.chunk = int(chunk_frames)
+        self.loop = loop
+        self.speed = float(speed)
+        self.frames_written = 0
+        self._silence = np.zeros((self.chunk, frames.shape[1]), np.int16).tobytes()
+        self._stop = threading.Event()
+        self._resume_at = 0.0
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._run, name="aim-fifo-feeder", daemon=True)
+
+    def start(self) -> FifoFeeder:
+        self._thread.start()
+        return self
+
+    def pause(self, seconds: float) -> None:
+        """Write nothing for ``seconds`` from now (the reader blocks: a stalled device)."""
+        with self._lock:
+            self._resume_at = time.monotonic() + seconds
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+    def _run(self) -> None:
+        n = len(self.frames)
+        pos = 0
+        t0 = time.monotonic()
+        sent = 0  # chunks paced since t0
+        while not self._stop.is_set():
+            with self._lock:
+                resume = self._resume_at
+            now = time.monotonic()
+            if now < resume:
+                self._stop.wait(resume - now)
+                t0 = time.monotonic()  # real time restarts after the pause
+                sent = 0
+                continue
+            if pos + self.chunk <= n:
+                data = self.frames[pos : pos + self.chunk].tobytes()
+                pos += self.chunk
+            elif self.loop and n >= self.chunk:
+                data = np.concatenate([self.frames[pos:], self.frames[: self.chunk - (n - pos)]]).tobytes()
+                pos = self.chunk - (n - pos)
+            else:
+                data = self._silence
+            try:
+                os.write(self.fd, data)
+            except OSError:
+                return
+            self.frames_written += self.chunk
+            sent += 1
+            due = t0 + sent * self.chunk / (self.rate * self.speed)
+            delay = due - time.monotonic()
+            if delay > 0:
+                self._stop.wait(delay)
+
+
+@contextmanager
+def fake_alsa_arrays(directory: str | os.PathLike[str], devices: Sequence[FakeArray]) -> Iterator[dict[str, int]]:
+    """Define ``devices`` in a private ALSA config under ``directory`` and make PortAudio see them.
+
+    Yields ``{name: fifo_fd}``: the write end of each device's FIFO (opened read-write so
+    that opening never blocks and the PCM's own open of the FIFO never blocks either).
+    Feed each with a :class:`FifoFeeder`. On exit the FIFOs are closed, the environment
+    restored and PortAudio re-initialised. Close every capture stream on these devices
+    *before* leaving (while the feeders still write), or their threads stay blocked.
+    """
+    from aim_mav.audio.devices import rescan
+
+    root = Path(directory)
+    (root / "alsa").mkdir(parents=True, exist_ok=True)
+    fifos = []
+    fds: dict[str, int] = {}
+    try:
+        for d in devices:
+            f = root / f"{d.name}.fifo"
+            if f.exists():
+                f.unlink()
+            os.mkfifo(f)
+            fd = os.open(f, os.O_RDWR)
+            try:
+                fcntl.fcntl(fd, _F_SETPIPE_SZ, 1 << 20)  # room for ~1 s of 8-ch int16 at 48 kHz
+            except OSError:
+                pass
+            fds[d.name] = fd
+            fifos.append(f)
+        (root / "alsa" / "asoundrc").write_text(alsa_config(devices, fifos), encoding="utf-8")
+        old = os.environ.get("XDG_CONFIG_HOME")
+        os.environ["XDG_CONFIG_HOME"] = str(root)
+        try:
+            rescan()
+            yield fds
+        finally:
+            # EOF first: a stream thread still blocked in a read returns, so that
+            # PortAudio's terminate (in rescan) cannot hang on it.
+            for fd in fds.values():
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+            fds.clear()
+            if old is None:
+                os.environ.pop("XDG_CONFIG_HOME", None)
+            else:
+                os.environ["XDG_CONFIG_HOME"] = old
+            rescan()
+    finally:
+        for fd in fds.values():
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        for f in fifos:
+            try:
+                f.unlink()
+            except OSError:
+                pass
