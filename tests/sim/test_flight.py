@@ -112,3 +112,17 @@ def test_motion_labels_and_end_state(mini2):
     assert list(dict.fromkeys(st.motion)) == ["hover", "horizontal", "yaw", "vertical"]
     assert st.position_m[-1] == pytest.approx([3.0, 2.0, 1.0], abs=1e-9)
     assert np.degrees(st.yaw_rad[-1]) == pytest.approx(10.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("frame,n", [("quad", 4), ("hex", 6), ("octo", 8), ("y6", 6)])
+def test_every_frame_flies_with_the_paper_groups(mini2, frame, n):
+    prof = dataclasses.replace(mini2, frame=frame, n_rotors=n, mass_kg=mini2.mass_kg * n / 4)
+    hover = fly([Segment("hover", duration_s=1.0)], prof, start_m=(0, 0, 1))
+    assert np.ptp(hover.rotor_bpf_hz) < 1e-6 and hover.rotor_bpf_hz[0, 0] == pytest.approx(prof.hover_bpf_hz)
+    st = fly([Segment("horizontal", delta_m=(20.0, 0, 0), speed_m_s=2.0)], prof, start_m=(0, 0, 1))
+    cruise = np.abs(st.velocity_m_s[:, 0] - 2.0) < 1e-6
+    cruise &= np.roll(cruise, 25) & np.roll(cruise, -25)
+    f = st.rotor_bpf_hz[:, cruise].mean(axis=1)
+    got = groups(f, 1e-3)
+    assert sorted(map(sorted, got)) == sorted(map(sorted, PITCH_GROUPS[frame])), (frame, f)
+    assert got[-1] == PITCH_GROUPS[frame][-1]  # the rear rotors are the fastest (they hold the nose down)
