@@ -54,11 +54,18 @@ _F_SETPIPE_SZ = 1031  # fcntl.F_SETPIPE_SZ (Linux), absent from older Pythons' f
 
 @dataclass(frozen=True)
 class FakeArray:
-    """One fake capture device: ALSA PCM ``name`` with ``n_channels`` at ``sample_rate_hz``."""
+    """One fake capture device: ALSA PCM ``name`` with ``n_channels`` at ``sample_rate_hz``.
+
+    By default the PCM is wrapped in ``plug`` (PortAudio may open it with any channel
+    count, as it reports 128; the samples are those of the FIFO's ``n_channels``).
+    ``exact_channels=True`` uses a ``multi`` PCM instead, which offers exactly
+    ``n_channels`` (a device that really lacks channels, for the error paths).
+    """
 
     name: str
     n_channels: int
     sample_rate_hz: int = 48000
+    exact_channels: bool = False
 
 
 def alsa_config(devices: Sequence[FakeArray], fifos: Sequence[Path]) -> str:
@@ -67,6 +74,17 @@ def alsa_config(devices: Sequence[FakeArray], fifos: Sequence[Path]) -> str:
     for d, f in zip(devices, fifos):
         if not d.name.replace("_", "").isalnum():
             raise ValueError(f"device name {d.name!r}: use letters, digits and _ only")
+        if d.exact_channels:
+            binds = " ".join(f"{c} {{ slave a channel {c} }}" for c in range(d.n_channels))
+            parts.append(
+                f"pcm.{d.name} {{\n"
+                f"  type multi\n"
+                f"  slaves.a {{ pcm {{ type file  slave.pcm {{ type null }}  file \"/dev/null\"  infile \"{f}\"  format \"raw\" }}"
+                f"  channels {d.n_channels} }}\n"
+                f"  bindings {{ {binds} }}\n"
+                f"}}\n"
+            )
+            continue
         parts.append(
             f"pcm.{d.name} {{\n"
             f"  type plug\n"

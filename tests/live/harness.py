@@ -16,6 +16,7 @@ DEVICES = (
     FakeArray("aimtest_seeed8mic", 8),     # ReSpeaker 6-mic HAT: 8 channels, mics 0-5
     FakeArray("aimtest_respeaker_usb", 6), # ReSpeaker USB v2.0, 6-ch firmware: mics 1-4
     FakeArray("aimtest2_seeed8mic", 8),    # a second 6-mic HAT on the same host
+    FakeArray("aimtest_2ch", 2, exact_channels=True),  # a stereo device: too few channels
 )
 
 
