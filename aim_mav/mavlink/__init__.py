@@ -20,6 +20,7 @@ __all__ = [
     "encode_estimate", "vision_position_estimate", "vision_speed_estimate", "odometry", "gps_input",
     "adsb_vehicle", "icao_address", "pose_covariance_21",
     "audit", "AuditFinding", "read_param_file", "fetch_params",
+    "stream_estimates", "StreamSummary", "stream_to_mock", "MockStreamResult",
 ]
 
 _WHERE = {
@@ -35,6 +36,8 @@ _WHERE = {
     "odometry": "messages", "gps_input": "messages", "adsb_vehicle": "messages", "icao_address": "messages",
     "pose_covariance_21": "messages",
     "audit": "params", "AuditFinding": "params", "read_param_file": "params", "fetch_params": "fetch",
+    "stream_estimates": "stream", "StreamSummary": "stream", "stream_to_mock": "session",
+    "MockStreamResult": "session",
 }
 
 

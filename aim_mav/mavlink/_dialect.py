@@ -5,7 +5,7 @@ the dialect in module globals when imported. We do not need it for UDP/TCP: the 
 dialect module ``pymavlink.dialects.v20.ardupilotmega`` (a superset of ``common``) is plain
 definitions, so it is imported directly, lazily, on first use. MAVLink 2 is therefore set
 explicitly by the module choice (``v20``), not by an environment variable. ``mavutil`` is
-imported only for serial ports (:func:`mavutil_connection`).
+never imported by aim-mav (transports are ours: :mod:`aim_mav.mavlink.transport`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import functools
 from types import ModuleType
 from typing import Any
 
-__all__ = ["mavlink", "new_mav", "mavutil_connection"]
+__all__ = ["mavlink", "new_mav"]
 
 
 @functools.cache
@@ -40,18 +40,3 @@ def new_mav(system_id: int, component_id: int) -> Any:
     mav = m.MAVLink(_NullFile(), srcSystem=system_id, srcComponent=component_id)
     mav.robust_parsing = True
     return mav
-
-
-def mavutil_connection(url: str, **kwargs: Any) -> Any:
-    """A pymavlink ``mavutil`` connection (serial ports), forced to MAVLink 2.
-
-    Importing mavutil sets process environment variables; it is only done when a connection
-    string needs it (serial), never at import time of :mod:`aim_mav.mavlink`.
-    """
-    import os
-
-    os.environ["MAVLINK20"] = "1"
-    from pymavlink import mavutil
-
-    mavutil.set_dialect("ardupilotmega")
-    return mavutil.mavlink_connection(url, dialect="ardupilotmega", **kwargs)

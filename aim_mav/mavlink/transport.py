@@ -2,12 +2,12 @@
 
 ``udpout:HOST:PORT`` (send to a fixed address, hear replies), ``udpin:HOST:PORT`` / ``udp:``
 (bind; reply to whoever spoke last), ``tcp:HOST:PORT`` (client; reconnects on close, as after
-an ArduPilot SITL reboot), ``tcpin:HOST:PORT`` (server; every accepted client), and anything
-else (serial ports ``/dev/ttyACM0[,baud]``, ``serial:...``) through pymavlink's ``mavutil``.
+an ArduPilot SITL reboot), ``tcpin:HOST:PORT`` (server; every accepted client), and serial
+ports ``/dev/ttyACM0[,BAUD]`` (``serial:`` prefix optional; raw 8N1 through termios).
 
-UDP and TCP are implemented here, not through ``mavutil``, so that reconnection, timeouts and
-errors are under our control and ``mavutil``'s process-wide globals stay out of the way
-(CONVENTIONS.md). Nothing here blocks longer than the ``timeout_s`` it is given.
+All are implemented here rather than through pymavlink's ``mavutil``, so that reconnection,
+timeouts and errors are under our control and ``mavutil``'s process-wide globals (it writes
+``MAVLINK20``/``MAVLINK_DIALECT`` into ``os.environ``) stay out of the way (CONVENTIONS.md). Nothing here blocks longer than the ``timeout_s`` it is given.
 """
 
 from __future__ import annotations
@@ -305,44 +305,113 @@ class _TcpServer(Transport):
         self.listener.close()
 
 
-class _Mavutil(Transport):
-    """Serial (and other mavutil-only) links through pymavlink's mavutil."""
+class _Serial(Transport):
+    """A serial port (``/dev/ttyACM0,115200``; ``serial:`` prefix optional), raw 8N1 via termios.
 
-    def __init__(self, ep: Endpoint) -> None:
+    No pyserial needed. If the device vanishes (USB unplugged, autopilot rebooting) it is
+    re-opened every ``retry_s``.
+    """
+
+    def __init__(self, ep: Endpoint, retry_s: float = 0.5) -> None:
         super().__init__(ep)
-        from aim_mav.mavlink._dialect import mavutil_connection
-
-        dev, _, baud = ep.host.partition(",")
+        dev, _, baud_s = ep.host.partition(",")
+        self.device = dev
         try:
-            self.conn = mavutil_connection(dev, baud=int(baud) if baud else 115200, autoreconnect=True)
-        except Exception as err:  # pymavlink raises bare exceptions for serial problems
-            raise LinkError(f"{ep.url}: cannot open: {err}") from err
+            self.baud = int(baud_s) if baud_s else 115200
+        except ValueError as err:
+            raise LinkError(f"{ep.url}: baud rate {baud_s!r} is not a number") from err
+        import termios
+
+        if not hasattr(termios, f"B{self.baud}"):
+            raise LinkError(f"{ep.url}: baud rate {self.baud} not supported by this system")
+        self.retry_s = retry_s
+        self.fd: int | None = None
+        self._next_try = 0.0
+        self._opened = 0
+        self._open(raise_errors=True)
+
+    def _open(self, *, raise_errors: bool = False) -> None:
+        import os
+        import termios
+        import tty
+
+        now = time.monotonic()
+        if self.fd is not None or now < self._next_try:
+            return
+        self._next_try = now + self.retry_s
+        try:
+            fd = os.open(self.device, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        except OSError as err:
+            if raise_errors:
+                raise LinkError(f"{self.endpoint.url}: cannot open {self.device}: {err.strerror}") from err
+            return
+        try:
+            tty.setraw(fd)
+            attrs = termios.tcgetattr(fd)
+            speed = getattr(termios, f"B{self.baud}")
+            attrs[4] = attrs[5] = speed
+            termios.tcsetattr(fd, termios.TCSANOW, attrs)
+        except termios.error as err:
+            os.close(fd)
+            if raise_errors:
+                raise LinkError(f"{self.endpoint.url}: {self.device} is not a serial port ({err})") from err
+            return
+        self.fd = fd
+        self._opened += 1
+        if self._opened > 1:
+            self.reconnects += 1
+
+    def _drop(self) -> None:
+        import os
+
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+    def connected(self) -> bool:
+        self._open()
+        return self.fd is not None
 
     def send(self, data: bytes) -> bool:
+        import os
+
+        if not self.connected():
+            return False
+        assert self.fd is not None
         try:
-            self.conn.write(data)
+            view = memoryview(data)
+            while view:
+                n = os.write(self.fd, view)
+                view = view[n:]
             return True
-        except Exception:
+        except BlockingIOError:
+            return False
+        except OSError:
+            self._drop()
             return False
 
     def recv(self, timeout_s: float) -> list[bytes]:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            try:
-                data = self.conn.recv(4096)
-            except Exception:
-                data = b""
-            if data:
-                return [bytes(data)]
-            if time.monotonic() >= deadline:
+        import os
+
+        if not self.connected():
+            time.sleep(min(timeout_s, self.retry_s))
+            return []
+        assert self.fd is not None
+        try:
+            r, _, _ = select.select([self.fd], [], [], max(0.0, timeout_s))
+            if not r:
                 return []
-            time.sleep(0.002)
+            data = os.read(self.fd, 4096)
+        except BlockingIOError:
+            return []
+        except OSError:
+            self._drop()
+            return []
+        return [data] if data else []
 
     def close(self) -> None:
-        try:
-            self.conn.close()
-        except Exception:
-            pass
+        self._drop()
+        self._next_try = float("inf")
 
 
 def open_transport(url: str, *, tcp_retry_s: float = 0.2) -> Transport:
@@ -354,6 +423,6 @@ def open_transport(url: str, *, tcp_retry_s: float = 0.2) -> Transport:
         return _TcpClient(ep, retry_s=tcp_retry_s)
     if ep.kind == "tcpin":
         return _TcpServer(ep)
-    return _Mavutil(ep)
+    return _Serial(ep)
 
 
