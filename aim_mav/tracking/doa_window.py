@@ -85,7 +85,10 @@ class DoaHistory:
         u = self.u[idx]
         t = self.t[idx]
         az, el = az_el_from_unit(u)
-        keep = iqr_inliers(az, k=iqr_k, circular=True) & iqr_inliers(el, k=iqr_k)
+        sin_el0 = max(float(np.median(np.sin(el))), 0.1)
+        cos_el0 = max(float(np.median(np.cos(el))), 0.1)
+        keep = iqr_inliers(az, k=iqr_k, circular=True, min_iqr=1.35 * sigma_xy / cos_el0) & iqr_inliers(
+            el, k=iqr_k, min_iqr=1.35 * sigma_xy / sin_el0)
         if keep.sum() < max(3, min_samples // 2):
             keep = np.ones_like(keep)
         uk, tk = u[keep], t[keep]
@@ -132,10 +135,14 @@ class DoaHistory:
             smoothed_unit=unit_from_az_el(az_s, el_s),
         )
 
-    def is_inlier(self, u_array: np.ndarray, window_s: float, t_now_s: float, *, k: float = 3.0) -> bool:
+    def is_inlier(self, u_array: np.ndarray, window_s: float, t_now_s: float, sigma_xy: float, *,
+                  k: float = 3.0) -> bool:
         """Is a new DoA inside the IQR fences (widened by ``k``) of the recent window?"""
         idx = self.last(window_s, t_now_s)
         if idx.size < 5:
             return True
         az, el = az_el_from_unit(np.vstack([self.u[idx], u_array[None, :]]))
-        return bool(iqr_inliers(az, k=k, circular=True)[-1] and iqr_inliers(el, k=k)[-1])
+        s_el = max(float(np.median(np.sin(el))), 0.1)
+        c_el = max(float(np.median(np.cos(el))), 0.1)
+        return bool(iqr_inliers(az, k=k, circular=True, min_iqr=1.35 * sigma_xy / c_el)[-1]
+                    and iqr_inliers(el, k=k, min_iqr=1.35 * sigma_xy / s_el)[-1])

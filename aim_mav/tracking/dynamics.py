@@ -160,8 +160,9 @@ class SpeedIntegrator:
 
     The sign s of the tilt relative to the velocity is not observable; a basic horizontal
     motion accelerates, cruises and brakes, so s = +1 until the tilt has once dropped below
-    ``cruise_tilt_rad`` for ``cruise_s`` (cruise reached), then -1 (braking). ``reset()``
-    in hover. The result is weak (see the module docstring): the paper's mode uses it for
+    ``cruise_tilt_rad`` for ``cruise_s`` (cruise reached), then -1 (braking). In cruise the
+    tilt that balances drag (~0.5 deg at 2 m/s for a 249 g drone) is below what sound
+    resolves, so the speed is held rather than decayed by drag. ``reset()`` in hover. The result is weak (see the module docstring): the paper's mode uses it for
     eq. 5; the default filter does not rely on it.
     """
 
@@ -190,6 +191,10 @@ class SpeedIntegrator:
         else:
             ph.quiet_s += dt_s
         k = self.drone.drag_h_n_s2_m2 / self.drone.mass_kg
+        if gamma_rad < self.cruise_tilt_rad and ph.seen_drive:
+            # cruise: the tilt that balances drag is below what sound resolves; hold the speed
+            self.accel_m_s2 = 0.0
+            return self.speed_m_s
         a = ph.sign * G_M_S2 * math.tan(gamma_rad) - k * self.speed_m_s**2
         self.accel_m_s2 = a
         self.speed_m_s = float(np.clip(self.speed_m_s + a * dt_s, 0.0, self.max_speed_m_s))

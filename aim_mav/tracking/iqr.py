@@ -32,13 +32,14 @@ def circular_mean(angle_rad: np.ndarray) -> float:
     return float(np.arctan2(np.sin(a).mean(), np.cos(a).mean()))
 
 
-def iqr_inliers(values: np.ndarray, *, k: float = 1.5, circular: bool = False) -> np.ndarray:
+def iqr_inliers(values: np.ndarray, *, k: float = 1.5, circular: bool = False, min_iqr: float = 0.0) -> np.ndarray:
     """Boolean mask of the samples inside Tukey's fences ``[Q1 - k IQR, Q3 + k IQR]``.
 
     ``circular=True`` treats ``values`` as angles in radians: the fences are applied to the
     wrapped deviations from the circular mean. NaN samples are never inliers. With fewer
     than 4 finite samples there are no quartiles worth the name and every finite sample is
-    kept.
+    kept. ``min_iqr`` floors the IQR: quantised or censored data (an elevation clipped at the
+    array plane) can have IQR = 0 and would otherwise reject every sample that moved.
     """
     x = np.asarray(values, dtype=float)
     finite = np.isfinite(x)
@@ -50,7 +51,7 @@ def iqr_inliers(values: np.ndarray, *, k: float = 1.5, circular: bool = False) -
     else:
         d = x
     q1, q3 = np.nanpercentile(d, [25.0, 75.0])
-    iqr = q3 - q1
+    iqr = max(q3 - q1, min_iqr)
     with np.errstate(invalid="ignore"):
         return finite & (d >= q1 - k * iqr) & (d <= q3 + k * iqr)
 

@@ -19,6 +19,11 @@ leg look "stable". The thrust excess tells them apart: a climb/descent starts wi
 (``S/S_h > 1`` with several peaks) while a pure yaw keeps ``S = S_h``. The hint only
 overrides "stable" and is off in the paper's mode.
 
+Sequence rule: basic motions follow one another through hover, so a horizontal leg does
+not turn into a yaw without a single-peak (braked, hovering) moment in between; a leg
+flown along an array's line of sight keeps its DoA nearly still and would otherwise read
+as "yaw".
+
 Hysteresis: a new class must win ``hold_windows`` consecutive windows before it replaces
 the current one (one-window peak merges in a yaw, a stray peak, do not flip the class).
 """
@@ -48,8 +53,10 @@ class MotionConfig:
     nlos_spread_rad: float = 0.06     # in NLoS: stable iff the cleaned DoA spread is below this
     hold_windows: int = 3
     thrust_hint: bool = True
-    vertical_ratio: float = 0.02      # |S/S_h - 1| above this at one peak: climbing/descending
+    vertical_ratio: float = 0.008     # |S/S_h - 1| above this at one peak: climbing/descending
+    ratio_windows: int = 3            # the hint uses the mean thrust ratio of this many windows
     tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
+    sequence_rule: bool = True        # horizontal -> yaw only through hover (the drone brakes first)
 
 
 class MotionClassifier:
@@ -61,6 +68,7 @@ class MotionClassifier:
         self._cand: Motion | None = None
         self._cand_n = 0
         self.raw: Motion = "hover"
+        self._ratios: list[float] = []
 
     def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None) -> Motion:
         """The un-smoothed class of one window. ``doa_stable=None`` (no usable DoA) keeps the
@@ -68,8 +76,12 @@ class MotionClassifier:
         c = self.config
         if doa_stable is None:
             doa_stable = self.motion in ("hover", "yaw")
-        if c.thrust_hint and doa_stable and thrust_ratio is not None and thrust_ratio == thrust_ratio:
-            excess = thrust_ratio - 1.0
+        if thrust_ratio is not None and thrust_ratio == thrust_ratio:
+            self._ratios = (self._ratios + [thrust_ratio])[-c.ratio_windows:]
+        else:
+            self._ratios = []
+        if c.thrust_hint and doa_stable and self._ratios:
+            excess = sum(self._ratios) / len(self._ratios) - 1.0
             if n_peaks < 2 and abs(excess) > c.vertical_ratio:
                 doa_stable = False
             elif n_peaks >= 2 and excess > c.tilt_ratio:
@@ -78,6 +90,8 @@ class MotionClassifier:
 
     def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None) -> Motion:
         raw = self.decide(n_peaks, doa_stable, thrust_ratio)
+        if self.config.sequence_rule and self.motion == "horizontal" and raw == "yaw":
+            raw = "horizontal"
         self.raw = raw
         if raw == self.motion:
             self._cand, self._cand_n = None, 0

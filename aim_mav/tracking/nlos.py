@@ -30,14 +30,14 @@ __all__ = ["NlosConfig", "NlosDetector"]
 
 @dataclass(frozen=True)
 class NlosConfig:
-    window_s: float = 0.8
+    window_s: float = 0.5
     resid_ratio_nlos: float = 2.6      # alone: erratic enough to be NLoS
     resid_ratio_support: float = 1.7   # with supporting evidence
     outlier_frac_nlos: float = 0.3
     low_quality: float = 0.5
     level_drop_db: float = 6.0
     enter_windows: int = 2
-    leave_windows: int = 4
+    leave_windows: int = 2
     paper_spread_rad: float = 0.05     # paper mode: ~3 deg rms of the smoothed DoA
 
 
@@ -51,6 +51,7 @@ class NlosDetector:
         self._run = 0
         self.los_level_db = float("nan")
         self.score = 0.0
+        self._decided = False
 
     def evidence(self, st: DoaWindowStats) -> bool:
         """Does this window, alone, look NLoS?"""
@@ -71,6 +72,9 @@ class NlosDetector:
             return self.nlos
         ev = self.evidence(st)
         c = self.config
+        if not self._decided:          # the first judged window sets the state directly
+            self._decided = True
+            self.nlos = ev
         if ev == self.nlos:
             self._run = 0
         else:
@@ -81,7 +85,7 @@ class NlosDetector:
         if not self.nlos and not ev and np.isfinite(st.median_level_db):
             # slow running reference of the LoS level (tracks range changes)
             if np.isfinite(self.los_level_db):
-                self.los_level_db += 0.05 * (st.median_level_db - self.los_level_db)
+                self.los_level_db += 0.2 * (st.median_level_db - self.los_level_db)
             else:
                 self.los_level_db = st.median_level_db
         return self.nlos

@@ -257,9 +257,9 @@ def synthesize(
             else:
                 uxy = u[:2] + rng.normal(0.0, sig, 2)
                 nxy = np.linalg.norm(uxy)
-                if nxy > 0.999:
-                    uxy *= 0.999 / nxy
-                    nxy = 0.999
+                if nxy > 1.0:          # a planar array cannot report below its plane: el = 0
+                    uxy /= nxy
+                    nxy = 1.0
                 az = float(np.arctan2(uxy[1], uxy[0]))
                 el = float(np.arccos(nxy))
             doa = DoaEstimate(azimuth_rad=float(az), elevation_rad=float(el), quality=float(q),

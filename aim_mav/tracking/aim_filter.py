@@ -1,0 +1,151 @@
+"""The default ("aim") filter: an EKF on [x y z vx vy vz] (site frame, emission time).
+
+Built on :class:`filterpy.kalman.ExtendedKalmanFilter` (Joseph-form covariance update).
+
+Process model: constant velocity driven by white acceleration (per axis,
+``Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]]``, horizontal and vertical densities set per motion
+class) plus the acoustic vertical acceleration as a control input (eq. 4 corrected):
+``B = [0, 0, dt^2/2, 0, 0, dt]^T``, ``u = a_z``.
+
+Bearing update (nonlinear). Array i at ``c_i`` with rotation ``R_i`` (array -> site)
+hears the drone at its own emission time ``t_i = t_h - r_i / c``, offset ``dt_i = t_i - t_e``
+from the state's epoch ``t_e``; the predicted line of sight in the array frame is
+``d = R_i^T (p + v dt_i - c_i)``, ``r = |d|``, ``u = d / r``. A planar array measures the
+in-plane part of the direction, so the measurement is ``z = u_xy`` of the DoA with
+``h(x) = u_xy`` of the prediction and an isotropic ``R = sigma_xy^2 I`` (``geometry.py``).
+This keeps the true noise shape: elevation near the array plane is weak (``d|u_xy| =
+-sin(el) d el``), there is no azimuth wrap-around and no singularity overhead. With
+``d u / d p = (I - u u^T) R_i^T / r`` the Jacobian is
+
+    H = [ J , dt_i J ],    J = first two rows of (I - u u^T) R_i^T / r     (2 x 6)
+
+A Mahalanobis gate on the innovation rejects outliers.
+
+Linear pseudo-measurements: zero velocity (hover/yaw: ZUPT), zero vertical velocity
+(horizontal flight), zero horizontal velocity (vertical flight), telemetry altitude (z),
+distance from a predefined route (the two components normal to the nearest segment).
+
+Observability, honestly: with one planar array the bearing fixes two of three position
+coordinates; the range comes from the dynamics -- the acoustic a_z of a climb or descent
+(vertical displacement known from sound, bearing change observed: eq. 6) and the level
+altitude of horizontal flight (v_z = 0) -- and from the aids. A single array watching a
+drone that only flies level at an unknown height cannot recover the height better than
+its prior.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from aim_mav.tracking.geometry import tangent_basis
+
+__all__ = ["AimFilter"]
+
+
+class AimFilter:
+    """Wraps a filterpy EKF with the measurement functions above."""
+
+    def __init__(self, x0: np.ndarray, p0: np.ndarray, t_s: float) -> None:
+        self.ekf = ExtendedKalmanFilter(dim_x=6, dim_z=2)
+        self.ekf.x = np.asarray(x0, dtype=float).reshape(6, 1)
+        self.ekf.P = np.asarray(p0, dtype=float).copy()
+        self.t_s = float(t_s)
+        self._zero2 = np.zeros((2, 1))
+
+    # ------------------------------------------------------------------ state
+    @property
+    def x(self) -> np.ndarray:
+        return self.ekf.x[:, 0]
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.ekf.P
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.ekf.x[:3, 0]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.ekf.x[3:, 0]
+
+    # ------------------------------------------------------------------ predict
+    def predict(self, t_s: float, *, q_h: float, q_v: float, a_z_m_s2: float = 0.0) -> None:
+        """Propagate to ``t_s`` with white-acceleration densities ``q_h, q_v`` (m^2/s^3)."""
+        dt = float(t_s) - self.t_s
+        if dt <= 0.0:
+            return
+        f = np.eye(6)
+        f[0, 3] = f[1, 4] = f[2, 5] = dt
+        q = np.zeros((6, 6))
+        for k, qa in ((0, q_h), (1, q_h), (2, q_v)):
+            q[k, k] = qa * dt**3 / 3.0
+            q[k, k + 3] = q[k + 3, k] = qa * dt**2 / 2.0
+            q[k + 3, k + 3] = qa * dt
+        self.ekf.F = f
+        self.ekf.Q = q
+        self.ekf.B = np.array([[0.0], [0.0], [0.5 * dt**2], [0.0], [0.0], [dt]])
+        self.ekf.predict(u=np.array([[a_z_m_s2 if np.isfinite(a_z_m_s2) else 0.0]]))
+        self.t_s = float(t_s)
+
+    # ------------------------------------------------------------------ bearing
+    def bearing_terms(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray, dt_i_s: float,
+                      sigma_xy: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(z [2x1], h(x) [2x1], H [2x6], R [2x2]) of one bearing (see the module docstring)."""
+        p, v = self.position, self.velocity
+        d = rotation.T @ (p + v * dt_i_s - centre_m)
+        r = max(float(np.linalg.norm(d)), 0.05)
+        u = d / r
+        j = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]      # d u_xy / d p
+        h = np.zeros((2, 6))
+        h[:, :3] = j
+        h[:, 3:] = dt_i_s * j
+        z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
+        rr = np.eye(2) * sigma_xy**2
+        return z, u[:2].reshape(2, 1), h, rr
+
+    def mahalanobis2(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray, hx: np.ndarray | None = None) -> float:
+        y = z - (hx if hx is not None else h @ self.ekf.x)
+        s = h @ self.ekf.P @ h.T + rr
+        return float((y.T @ np.linalg.solve(s, y))[0, 0])
+
+    def update_bearing(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
+        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
+
+    # ------------------------------------------------------------------ linear pseudo-measurements
+    def update_linear(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
+        z = np.asarray(z, dtype=float).reshape(-1, 1)
+        h = np.asarray(h, dtype=float)
+        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda x: h @ x, R=np.asarray(rr, dtype=float))
+
+    def zero_velocity(self, axes: tuple[int, ...], sigma_m_s: float) -> None:
+        """ZUPT on velocity components ``axes`` (0=vx, 1=vy, 2=vz)."""
+        h = np.zeros((len(axes), 6))
+        for j, a in enumerate(axes):
+            h[j, 3 + a] = 1.0
+        self.update_linear(np.zeros(len(axes)), h, np.eye(len(axes)) * sigma_m_s**2)
+
+    def speed(self, speed_m_s: float, sigma_m_s: float) -> None:
+        """Horizontal speed |v_xy| (acoustic, eq. 3 integrated): h = |v_xy|,
+        H = [0, 0, 0, vx / |v_xy|, vy / |v_xy|, 0]; skipped while |v_xy| < 0.1 m/s."""
+        vx, vy = float(self.ekf.x[3, 0]), float(self.ekf.x[4, 0])
+        n = math.hypot(vx, vy)
+        if n < 0.1:
+            return
+        h = np.zeros((1, 6))
+        h[0, 3], h[0, 4] = vx / n, vy / n
+        self.ekf.update(np.array([[speed_m_s]]), HJacobian=lambda _x: h, Hx=lambda _x: np.array([[n]]),
+                        R=np.array([[sigma_m_s**2]]))
+
+    def altitude(self, z_m: float, sigma_m: float) -> None:
+        h = np.zeros((1, 6))
+        h[0, 2] = 1.0
+        self.update_linear(np.array([z_m]), h, np.array([[sigma_m**2]]))
+
+    def position_fix(self, p_m: np.ndarray, cov_m2: np.ndarray) -> None:
+        h = np.zeros((3, 6))
+        h[:, :3] = np.eye(3)
+        self.update_linear(np.asarray(p_m, dtype=float), h, cov_m2)

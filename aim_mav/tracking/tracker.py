@@ -1,0 +1,779 @@
+"""The tracker: observations (per array, per 50 ms window) -> one 3-D estimate per update.
+
+Pipeline of one :meth:`Tracker.update` (DESIGN.md "Tracker", paper Sec. 4-5):
+
+1. per array: DoA history, IQR cleaning (circular azimuth), window statistics
+   (:mod:`~aim_mav.tracking.doa_window`), NLoS state (:mod:`~aim_mav.tracking.nlos`);
+2. the BPF of the best array -> S = sum F^2, peak count, thrust ratio S / S_h, online hover
+   calibration of S_h (:mod:`~aim_mav.tracking.dynamics`);
+3. motion class, Table 1 with hysteresis (:mod:`~aim_mav.tracking.motion`);
+4. the first fix (see below), then the filter: ``mode="aim"`` (default,
+   :class:`~aim_mav.tracking.aim_filter.AimFilter`) or ``mode="paper"`` (Algorithm 1,
+   :class:`~aim_mav.tracking.paper_filter.PaperFilter`);
+5. an :class:`~aim_mav.records.Estimate` stamped at *emission* time
+   ``t_e = t_h - r / c`` with r the range to the nearest array heard in this update.
+
+First fix, in order of preference: the take-off aid; a batch least-squares intersection of
+the LoS bearings buffered since the last horizontal motion, each line shifted by the
+vertical displacement integrated from the acoustic a_z since then (with several arrays this
+is triangulation; with one array in a climb it is eq. 6 in vector form); after
+``acquire_timeout_s`` of sound without either, a prior (``prior_height_m`` above the array
+plane along the bearing, large covariance: the summary says so).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from aim_mav.config import ArrayPlacement, DroneProfile
+from aim_mav.records import Estimate, Motion, Observation, TrackStatus
+from aim_mav.tracking.aim_filter import AimFilter
+from aim_mav.tracking.doa_window import DoaHistory, DoaWindowStats
+from aim_mav.tracking.dynamics import (
+    G_M_S2, SpeedIntegrator, ThrustCalibration, YawIntegrator, sum_f2_hz2, tilt_rad, vertical_accel_m_s2,
+    yaw_accel_rad_s2,
+)
+from aim_mav.tracking.errors import TrackingError
+from aim_mav.tracking.geometry import ArrayPose, doa_unit_array, tangent_basis
+from aim_mav.tracking.motion import MotionClassifier, MotionConfig, classify_table1
+from aim_mav.tracking.nlos import NlosConfig, NlosDetector
+
+__all__ = ["Aids", "TrackerConfig", "TrackerSummary", "Tracker"]
+
+AltitudeSource = Callable[[float], float] | tuple[Sequence[float], Sequence[float]]
+
+
+@dataclass(frozen=True, eq=False)
+class Aids:
+    """Optional help from outside the acoustics.
+
+    ``takeoff_m``: known take-off point (site frame). ``route_m`` [shape=(n, 3)]: a
+    predefined route (polyline) the drone follows. ``altitude_source``: telemetry altitude
+    (site z, m) as a callable ``t_s -> z_m`` (nan when unknown) or a series
+    ``(t_s[], z_m[])`` interpolated linearly (nan outside it).
+    """
+
+    takeoff_m: tuple[float, float, float] | None = None
+    route_m: np.ndarray | Sequence[Sequence[float]] | None = None
+    altitude_source: AltitudeSource | None = None
+
+    def __post_init__(self) -> None:
+        if self.takeoff_m is not None:
+            tk = np.asarray(self.takeoff_m, dtype=float)
+            if tk.shape != (3,) or not np.isfinite(tk).all():
+                raise TrackingError(f"Aids.takeoff_m: expected 3 finite numbers, got {self.takeoff_m!r}")
+        if self.route_m is not None:
+            r = np.asarray(self.route_m, dtype=float)
+            if r.ndim != 2 or r.shape[1] != 3 or r.shape[0] < 2 or not np.isfinite(r).all():
+                raise TrackingError(f"Aids.route_m: expected at least 2 finite [x, y, z] waypoints, got shape {r.shape}")
+        src = self.altitude_source
+        if src is not None and not callable(src):
+            try:
+                t, z = (np.asarray(v, dtype=float) for v in src)  # type: ignore[misc]
+            except (TypeError, ValueError) as err:
+                raise TrackingError("Aids.altitude_source: expected a callable t_s -> z_m or a (t_s[], z_m[]) series") from err
+            if t.ndim != 1 or t.shape != z.shape or t.size < 2 or np.any(np.diff(t) <= 0):
+                raise TrackingError(
+                    f"Aids.altitude_source: series needs increasing t_s and equal lengths, got {t.shape} and {z.shape}"
+                )
+
+    def altitude_at(self, t_s: float) -> float:
+        src = self.altitude_source
+        if src is None:
+            return float("nan")
+        if callable(src):
+            try:
+                return float(src(t_s))
+            except (TypeError, ValueError):
+                return float("nan")
+        t, z = (np.asarray(v, dtype=float) for v in src)
+        if t_s < t[0] or t_s > t[-1]:
+            return float("nan")
+        return float(np.interp(t_s, t, z))
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Tuning of the tracker; defaults are for a ReSpeaker-class array at 20 Hz."""
+
+    bearing_sigma_rad: float = 0.012       # in-plane DoA rms (sigma_xy) at quality 1
+    min_doa_quality: float = 0.05
+    gate_chi2: float = 16.0                # bearing innovation gate (2 dof)
+    nlos_bearing_sigma_rad: float = 0.15   # NLoS bearings, used only when no array is in LoS
+    nlos_update_every: int = 10            # ... once per this many windows (their errors are correlated)
+    acquire_timeout_s: float = 3.0
+    fix_sigma_m: float = 0.5               # batch fix accepted below this largest sigma
+    prior_height_m: float = 1.5            # fallback: height above the array plane
+    prior_range_m: float = 5.0             # fallback when the bearing is nearly in the array plane
+    prior_sigma_m: float = 3.0
+    lost_after_s: float = 10.0
+    silence_lost_s: float = 2.0
+    tracking_hold_s: float = 0.5           # "tracking" while a LoS bearing was used this recently
+    zupt_sigma_m_s: float = 0.08
+    level_sigma_m_s: float = 0.08          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
+    q_still: float = 0.05                  # white-acceleration densities, m^2/s^3
+    q_horizontal: float = 1.5
+    q_vertical: float = 0.6
+    q_coast_pos: float = 0.05              # extra position random walk (m^2/s) without LoS bearings
+    tilt_noise_floor: float = 0.0012       # of S / S_h - 1, subtracted before eq. 3's arccos
+    speed_sigma_m_s: float = 0.25          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
+    altitude_sigma_m: float = 0.1
+    route_sigma_m: float = 0.3
+    reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
+    history_s: float = 3.2
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    nlos: NlosConfig = field(default_factory=NlosConfig)
+
+
+@dataclass(frozen=True)
+class TrackerSummary:
+    """What the tracker did and, in ``notes``, what it could not do."""
+
+    mode: str
+    n_updates: int
+    n_estimates: int
+    first_fix_t_s: float | None
+    fix_source: str | None
+    hover_calibrated: bool
+    hover_windows: int
+    los_fraction: dict[str, float]
+    heard_fraction: float
+    resets: int
+    notes: tuple[str, ...]
+
+    def report(self) -> str:
+        lines = [
+            f"tracker ({self.mode}): {self.n_updates} updates, {self.n_estimates} estimates, "
+            f"first fix {'never' if self.first_fix_t_s is None else f'at {self.first_fix_t_s:.2f} s'}"
+            + (f" ({self.fix_source})" if self.fix_source else ""),
+            f"  heard the drone in {100 * self.heard_fraction:.0f} % of updates; hover calibration "
+            + (f"from {self.hover_windows} windows" if self.hover_calibrated else "not done (profile value used)"),
+            "  LoS: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in self.los_fraction.items()),
+        ]
+        lines += [f"  could not: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+class _ArrayState:
+    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects")
+
+    def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
+        self.pose = pose
+        self.hist = DoaHistory(cap)
+        self.nlos = NlosDetector(cfg.nlos, mode="paper" if mode == "paper" else "aim")
+        self.n_seen = 0
+        self.n_los = 0
+        self.rejects = 0
+
+
+@dataclass
+class _Line:
+    t_s: float
+    centre: np.ndarray
+    u: np.ndarray
+    e_az: np.ndarray
+    e_el: np.ndarray
+    s_az: float
+    s_el: float
+    z_rel: float
+    rot: np.ndarray
+    uxy: np.ndarray
+    sxy: float
+
+
+class Tracker:
+    """AIM tracker over one or more arrays (see the module docstring).
+
+    ``update(t_s, observations)`` takes the observations of one window (hearing time
+    ``t_s`` on the recording clock, one per array, any subset of the arrays) and returns an
+    :class:`~aim_mav.records.Estimate` -- or None before the first fix. After the first fix
+    every update returns one (coasting with a growing sigma in NLoS or silence).
+    """
+
+    def __init__(
+        self,
+        arrays: Sequence[ArrayPlacement],
+        drone: DroneProfile,
+        *,
+        speed_of_sound_m_s: float,
+        mode: Literal["aim", "paper"] = "aim",
+        aids: Aids = Aids(),
+        config: TrackerConfig = TrackerConfig(),
+    ) -> None:
+        if mode not in ("aim", "paper"):
+            raise TrackingError(f"Tracker: mode must be 'aim' or 'paper', got {mode!r}")
+        if not arrays:
+            raise TrackingError("Tracker: needs at least one array")
+        ids = [a.id for a in arrays]
+        if len(set(ids)) != len(ids):
+            raise TrackingError(f"Tracker: array ids must be distinct, got {ids}")
+        if not (isinstance(speed_of_sound_m_s, (int, float)) and 250.0 <= speed_of_sound_m_s <= 400.0):
+            raise TrackingError(f"Tracker: speed_of_sound_m_s={speed_of_sound_m_s!r}, expected 250..400 m/s")
+        self.mode = mode
+        self.drone = drone
+        self.c = float(speed_of_sound_m_s)
+        self.aids = aids
+        self.cfg = config
+        if mode == "paper":
+            mc = config.motion
+            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False})
+        else:
+            self._motion_cfg = config.motion
+        cap = int(math.ceil(config.history_s / 0.05)) + 8
+        self.arrays = {a.id: _ArrayState(ArrayPose(a), config, mode, cap) for a in arrays}
+        self.classifier = MotionClassifier(self._motion_cfg)
+        self.calib = ThrustCalibration(drone)
+        self.speed = SpeedIntegrator(drone)
+        self.yaw = YawIntegrator()
+        self._route = None if aids.route_m is None else np.asarray(aids.route_m, dtype=float)
+        # bookkeeping
+        self._t_last: float | None = None
+        self._n_updates = 0
+        self._n_est = 0
+        self._n_heard = 0
+        self._first_heard: float | None = None
+        self._last_heard: float | None = None
+        self._last_los_t: float | None = None
+        self._fix_t: float | None = None
+        self._fix_source: str | None = None
+        self._resets = 0
+        self._notes: list[str] = []
+        self._lines: deque[_Line] = deque(maxlen=400)
+        self._z_rel = 0.0
+        self._vz_rel = 0.0
+        self._nlos_count = 0
+        self._rejects = 0
+        self._filter: AimFilter | None = None
+        self._paper = None
+        self._last_s = float("nan")
+        self._motion: Motion = "hover"
+        self._lost = False
+        self._s_recent: deque[float] = deque(maxlen=5)
+        self._gamma = 0.0
+
+    # ================================================================== public
+    def update(self, t_s: float, observations: Sequence[Observation]) -> Estimate | None:
+        t_h = self._check_input(t_s, observations)
+        dt = 0.05 if self._t_last is None else max(t_h - self._t_last, 1e-3)
+        self._t_last = t_h
+        self._n_updates += 1
+
+        # ---- 1. per-array DoA bookkeeping
+        per: list[tuple[_ArrayState, Observation, np.ndarray | None, DoaWindowStats | None, bool]] = []
+        for ob in observations:
+            st = self.arrays[ob.array_id]
+            u = self._doa_unit(ob)
+            inlier = True
+            if u is not None:
+                inlier = st.hist.is_inlier(u, self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
+                q = ob.doa.quality if ob.doa is not None else 0.0
+                st.hist.push(t_h, u, q, ob.doa.sharpness if ob.doa else float("nan"), ob.level_db)
+                st.n_seen += 1
+            stats_n = st.hist.stats(self.cfg.nlos.window_s, t_h, self.cfg.bearing_sigma_rad)
+            nlos = st.nlos.update(stats_n) if u is not None else st.nlos.nlos
+            if u is not None and stats_n is not None and not nlos:
+                st.n_los += 1
+            stats_m = st.hist.stats(self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
+            per.append((st, ob, u if inlier else None, stats_m, nlos))
+
+        # ---- 2. BPF and dynamics
+        best = None
+        for ob in observations:
+            if ob.bpf is not None and np.isfinite(ob.bpf.bpf_hz) and ob.bpf.bpf_hz > 0:
+                if best is None or ob.bpf.quality > best.bpf.quality:
+                    best = ob
+        heard = best is not None
+        s = sum_f2_hz2(best.bpf, self.drone.n_rotors) if heard else float("nan")
+        if heard:
+            self._n_heard += 1
+            self._last_heard = t_h
+            if self._first_heard is None:
+                self._first_heard = t_h
+            self._last_s = s
+        n_peaks = best.bpf.n_peaks if heard else 0
+        if heard and n_peaks == 0:
+            n_peaks = 1
+
+        # ---- 3. motion class
+        stable = self._doa_stable(per)
+        ratio = s / self.calib.s_hover_hz2 if heard else float("nan")
+        if heard:
+            table1 = classify_table1(n_peaks, stable if stable is not None else True)
+            if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < 0.05):
+                self.calib.add_hover(s)
+            hint_ratio = ratio if self.calib.calibrated else None
+            self._motion = self.classifier.update(n_peaks, stable, hint_ratio)
+        motion = self._motion
+
+        # ---- dynamics integrators (used by acquisition and paper mode)
+        a_z = 0.0
+        if heard:
+            if n_peaks < 2:
+                a_z = vertical_accel_m_s2(s, self.calib.s_hover_hz2, self._vz_for_drag(), self.drone)
+            self._s_recent.append(s)
+            gamma = self._tilt() if n_peaks >= 2 else 0.0
+        else:
+            gamma = 0.0
+        if motion in ("hover", "yaw"):
+            self._vz_rel = 0.0
+        elif motion == "horizontal":
+            self._vz_rel = 0.0
+        else:
+            self._vz_rel += a_z * dt
+        self._z_rel += self._vz_rel * dt
+        if motion == "horizontal":
+            self.speed.step(gamma, dt)
+        else:
+            self.speed.reset()
+        if motion == "yaw" and heard:
+            split = (best.bpf.peaks_hz[-1] - best.bpf.peaks_hz[0]) if n_peaks >= 2 else 0.0
+            self.yaw.step(yaw_accel_rad_s2(best.bpf, self.drone, self.calib.thrust_constant), split, dt)
+
+        # ---- 4. first fix
+        if self._filter is None and self._paper is None:
+            if not self._acquire(t_h, per, motion, heard):
+                return None
+
+        # ---- 5. filter
+        if self.mode == "paper":
+            est = self._paper_step(t_h, per, motion, heard, a_z, dt)
+        else:
+            est = self._aim_step(t_h, per, motion, heard, a_z, dt)
+        self._n_est += 1
+        return est
+
+    def summary(self) -> TrackerSummary:
+        notes = list(self._notes)
+        if self._n_heard == 0:
+            notes.append("hear the drone: no BPF in any observation (silence or no drone)")
+        if not self.calib.calibrated:
+            notes.append("calibrate the thrust constant: the drone was never seen hovering; profile hover BPF used")
+        for aid, st in self.arrays.items():
+            if st.n_seen == 0:
+                notes.append(f"use array {aid}: it delivered no DoA")
+            elif st.n_los == 0:
+                notes.append(f"get a LoS bearing from array {aid}: NLoS for the whole flight")
+        if self._filter is None and self._paper is None:
+            notes.append("make a first fix: no usable bearing and no take-off aid")
+        if self._fix_source == "prior":
+            notes.append(
+                "observe the range: no climb/descent, no second array and no take-off aid before the timeout; "
+                f"the first fix assumed {self.cfg.prior_height_m:g} m above the array plane"
+            )
+        n = max(self._n_updates, 1)
+        return TrackerSummary(
+            mode=self.mode,
+            n_updates=self._n_updates,
+            n_estimates=self._n_est,
+            first_fix_t_s=self._fix_t,
+            fix_source=self._fix_source,
+            hover_calibrated=self.calib.calibrated,
+            hover_windows=self.calib.n_windows,
+            los_fraction={k: (v.n_los / v.n_seen if v.n_seen else 0.0) for k, v in self.arrays.items()},
+            heard_fraction=self._n_heard / n,
+            resets=self._resets,
+            notes=tuple(dict.fromkeys(notes)),
+        )
+
+    # ================================================================== input
+    def _check_input(self, t_s: float, observations: Sequence[Observation]) -> float:
+        if not isinstance(t_s, (int, float)) or not math.isfinite(t_s):
+            raise TrackingError(f"Tracker.update: t_s must be a finite number, got {t_s!r}")
+        if self._t_last is not None and t_s < self._t_last - 1e-9:
+            raise TrackingError(f"Tracker.update: time went backwards ({t_s:.3f} s after {self._t_last:.3f} s)")
+        seen = set()
+        for ob in observations:
+            if not isinstance(ob, Observation):
+                raise TrackingError(f"Tracker.update: expected Observation records, got {type(ob).__name__}")
+            if ob.array_id not in self.arrays:
+                raise TrackingError(
+                    f"Tracker.update: unknown array id '{ob.array_id}' (known: {', '.join(self.arrays)})"
+                )
+            if ob.array_id in seen:
+                raise TrackingError(f"Tracker.update: two observations from array '{ob.array_id}' in one update")
+            seen.add(ob.array_id)
+        return float(t_s)
+
+    def _doa_unit(self, ob: Observation) -> np.ndarray | None:
+        d = ob.doa
+        if d is None or not (math.isfinite(d.azimuth_rad) and math.isfinite(d.elevation_rad)):
+            return None
+        if not (d.quality >= self.cfg.min_doa_quality):
+            return None
+        return doa_unit_array(d)
+
+    def _sigma_xy(self, quality: float) -> float:
+        return self.cfg.bearing_sigma_rad / math.sqrt(max(quality, 0.05))
+
+    def _tilt(self) -> float:
+        """Eq. 3 tilt from the mean S of the last few windows, less a noise floor.
+
+        gamma = acos(S_h / S) rectifies noise (any S > S_h reads as tilt), so the excess
+        S / S_h - 1 is reduced by ``tilt_noise_floor`` before the arccos.
+        """
+        excess = float(np.mean(self._s_recent)) / self.calib.s_hover_hz2 - 1.0
+        excess = max(0.0, excess - self.cfg.tilt_noise_floor)
+        self._gamma = math.acos(1.0 / (1.0 + excess))
+        return self._gamma
+
+    def _vz_for_drag(self) -> float:
+        if self._filter is not None:
+            return float(self._filter.velocity[2])
+        return self._vz_rel
+
+    def _doa_stable(self, per) -> bool | None:
+        mc = self._motion_cfg
+        los_stats = [sm for st, ob, u, sm, nlos in per if sm is not None and not nlos]
+        if los_stats:
+            return not any(sm.chi2_rate > mc.chi2_unstable and sm.rate_rad_s > mc.min_rate_rad_s for sm in los_stats)
+        nl = [sm for st, ob, u, sm, nlos in per if sm is not None]
+        if nl:
+            return all(sm.spread_rad < mc.nlos_spread_rad for sm in nl)
+        return None
+
+    # ================================================================== acquisition
+    def _acquire(self, t_h: float, per, motion: Motion, heard: bool) -> bool:
+        cfg = self.cfg
+        if not heard and self._first_heard is None:
+            return False
+        if self.aids.takeoff_m is not None:
+            p0 = np.asarray(self.aids.takeoff_m, dtype=float)
+            self._start(t_h, p0, np.diag([0.05, 0.05, 0.05]) ** 2, "takeoff aid")
+            return True
+        if motion == "horizontal":
+            self._lines.clear()  # the displacement of a horizontal leg is not known yet
+        for st, ob, u, sm, nlos in per:
+            if u is None or nlos or st.hist.n < 6:   # no IQR protection before a few samples
+                continue
+            u_site = st.pose.to_site(u)
+            e_az, e_el = tangent_basis(u)
+            sxy = self._sigma_xy(ob.doa.quality)
+            self._lines.append(_Line(t_h, st.pose.centre_m, u_site, st.pose.to_site(e_az), st.pose.to_site(e_el),
+                                     sxy, sxy / max(abs(float(u[2])), 0.05), self._z_rel,
+                                     st.pose.rotation, u[:2].copy(), sxy))
+        while self._lines and self._lines[0].t_s < t_h - 8.0:
+            self._lines.popleft()
+        fix = self._batch_fix()
+        if fix is not None:
+            p, cov = fix
+            if float(np.sqrt(np.linalg.eigvalsh(cov).max())) < cfg.fix_sigma_m:
+                n_arr = len({tuple(l.centre) for l in self._lines})
+                self._start(t_h, p, cov, "triangulation" if n_arr > 1 else "eq. 6 (climb/descent)")
+                return True
+        if self._first_heard is not None and t_h - self._first_heard >= cfg.acquire_timeout_s:
+            return self._prior_fix(t_h, per)
+        return False
+
+    def _batch_fix(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The first fix from the buffered LoS bearing lines (see the module docstring).
+
+        Each line i (array centre c_i, measured u_i, tangent basis, sigmas) was seen when the
+        drone was at ``p_now + (0, 0, z_rel_i - z_now)`` (vertical displacement from the
+        acoustic a_z; horizontal motion clears the buffer). Several arrays: weighted least
+        squares of the perpendicular misses (triangulation, shifted origins). One array: the
+        cost is not convex in range (a point close to the array explains any bearing
+        change), so the range is profiled instead: p(r) = c + r u_now on a log grid, cost
+        J(r) = sum of squared in-plane residuals |u_xy,pred - u_xy,meas|^2 / sigma_xy^2 (the
+        planar array's own noise model; eq. 6 in vector form over all pairs at once), sigma_r from the curvature at the minimum; rejected when the minimum
+        sits on the grid's edge or the profile is too flat.
+        """
+        if len(self._lines) < 10:
+            return None
+        z_now = self._z_rel
+        lines = list(self._lines)
+        off = np.array([[0.0, 0.0, l.z_rel - z_now] for l in lines])
+        c = np.array([l.centre for l in lines])
+        eaz = np.array([l.e_az / l.s_az for l in lines])
+        eel = np.array([l.e_el / l.s_el for l in lines])
+        centres = {tuple(x) for x in c}
+        if len(centres) > 1:
+            o = c - off
+            w = np.einsum("ki,kj->kij", eaz, eaz) + np.einsum("ki,kj->kij", eel, eel)
+            r = np.full(len(lines), 3.0)
+            keep = np.ones(len(lines), bool)
+            for it in range(4):
+                if it >= 2:   # drop lines that miss by more than 4 sigma, then re-solve
+                    chi = np.einsum("ki,kij,kj->k", rel, wr, rel)
+                    keep = chi < 16.0
+                    if keep.sum() < 6:
+                        return None
+                wr = w / (r**2)[:, None, None] * keep[:, None, None]
+                a = wr.sum(0)
+                if np.linalg.cond(a) > 1e9:
+                    return None
+                p = np.linalg.solve(a, np.einsum("kij,kj->i", wr, o))
+                rel = p[None, :] - o
+                r = np.maximum(np.linalg.norm(rel, axis=1), 0.3)
+            u = np.array([l.u for l in lines])
+            if np.any((rel * u).sum(1)[keep] <= 0):
+                return None
+            return p, np.linalg.inv(a) * 4.0   # lines are not independent over time: inflate
+        # ---- one array: profile the range along the current bearing
+        if np.ptp(off[:, 2]) < 0.2:
+            return None
+        u_now = np.array([l.u for l in lines[-5:]]).mean(0)
+        u_now /= np.linalg.norm(u_now)
+        grid = np.geomspace(0.5, 40.0, 160)
+        p = c[0][None, :] + grid[:, None] * u_now[None, :]                     # (G, 3)
+        d = p[:, None, :] + off[None, :, :] - c[None, :, :]                    # (G, K, 3)
+        rot = np.array([l.rot for l in lines])
+        d = np.einsum("kji,gkj->gki", rot, d)                                   # to each array frame
+        d /= np.linalg.norm(d, axis=2, keepdims=True)
+        uxy = np.array([l.uxy for l in lines])
+        sxy = np.array([l.sxy for l in lines])
+        cost = ((((d[:, :, :2] - uxy[None]) / sxy[None, :, None]) ** 2).sum(2)).sum(1)
+        k = int(np.argmin(cost))
+        if k <= 1 or k >= grid.size - 2 or min(cost[0], cost[-1]) - cost[k] < 25.0:
+            return None
+        r0, r1, r2 = grid[k - 1 : k + 2]
+        j0, j1, j2 = cost[k - 1 : k + 2]
+        # parabola through three points: curvature -> sigma_r (J = chi^2: sigma^2 = 2 / J'')
+        den = (r0 - r1) * (r0 - r2) * (r1 - r2)
+        a2 = (r2 * (j1 - j0) + r1 * (j0 - j2) + r0 * (j2 - j1)) / den
+        if a2 <= 0:
+            return None
+        sig_r = math.sqrt(1.0 / a2) * 2.0          # x2: correlated lines
+        r_best = r1
+        e_perp = np.eye(3) - np.outer(u_now, u_now)
+        cov = np.outer(u_now, u_now) * sig_r**2 + e_perp * (self.cfg.bearing_sigma_rad * r_best) ** 2
+        return c[0] + r_best * u_now, cov
+
+    def _prior_fix(self, t_h: float, per) -> bool:
+        cfg = self.cfg
+        cand = [(st, u, nlos) for st, ob, u, sm, nlos in per if u is not None]
+        if not cand:
+            return False
+        cand.sort(key=lambda c: c[2])  # LoS first
+        st, u, nlos = cand[0]
+        if u[2] > 0.1:
+            r = cfg.prior_height_m / u[2]
+        else:
+            r = cfg.prior_range_m
+        u_site = st.pose.to_site(u)
+        p = st.pose.centre_m + r * u_site
+        cov = np.outer(u_site, u_site) * cfg.prior_sigma_m**2 + np.eye(3) * (0.1 * r) ** 2
+        self._start(t_h, p, cov, "prior")
+        return True
+
+    def _start(self, t_h: float, p: np.ndarray, cov: np.ndarray, source: str) -> None:
+        r = min(float(np.linalg.norm(p - st.pose.centre_m)) for st in self.arrays.values())
+        t_e = t_h - r / self.c
+        if self._fix_t is not None:
+            self._resets += 1
+        else:
+            self._fix_t = t_e
+        self._fix_source = source
+        p0 = np.zeros((6, 6))
+        p0[:3, :3] = cov
+        p0[3:, 3:] = np.eye(3) * 0.3**2
+        x0 = np.r_[p, 0.0, 0.0, 0.0]
+        if self.mode == "paper":
+            from aim_mav.tracking.paper_filter import PaperFilter
+
+            self._paper = PaperFilter(p, cov, t_e, self.drone, self.cfg)
+        else:
+            self._filter = AimFilter(x0, p0, t_e)
+        self._lost = False
+        self._lines.clear()
+
+    # ================================================================== aim step
+    def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
+        ranges = {st.pose.id: float(np.linalg.norm(p - st.pose.centre_m)) for st, *_ in per}
+        if not ranges:
+            ranges = {k: float(np.linalg.norm(p - st.pose.centre_m)) for k, st in self.arrays.items()}
+        r_ref = min(ranges.values())
+        return t_h - r_ref / self.c, ranges
+
+    def _aim_step(self, t_h: float, per, motion: Motion, heard: bool, a_z: float, dt: float) -> Estimate:
+        cfg = self.cfg
+        f = self._filter
+        assert f is not None
+        t_e, ranges = self._emission_epoch(t_h, f.position, per)
+        t_e = max(t_e, f.t_s + 1e-4)
+        if motion in ("hover", "yaw"):
+            q_h, q_v = cfg.q_still, cfg.q_still
+        elif motion == "horizontal":
+            a_h = G_M_S2 * math.tan(self._gamma)
+            q_h, q_v = cfg.q_still + min(cfg.q_horizontal, 2.0 * a_h**2), cfg.q_still
+        else:
+            q_h, q_v = cfg.q_still, cfg.q_vertical
+        if heard and motion in ("vertical", "hover"):
+            a_in = vertical_accel_m_s2(self._last_s, self.calib.s_hover_hz2, float(f.velocity[2]), self.drone)
+        else:
+            a_in = 0.0
+        dt_pred = t_e - f.t_s
+        f.predict(t_e, q_h=q_h, q_v=q_v, a_z_m_s2=a_in)
+
+        # ---- bearings from LoS arrays
+        used_los = False
+        any_los_obs = False
+        for st, ob, u, sm, nlos in per:
+            if u is None or nlos:
+                continue
+            any_los_obs = True
+            r_i = ranges.get(st.pose.id, 1.0)
+            dt_i = (t_h - r_i / self.c) - t_e
+            z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
+                                           self._sigma_xy(ob.doa.quality))
+            if f.mahalanobis2(z, h, rr, hx) > cfg.gate_chi2:
+                st.rejects += 1
+                continue
+            st.rejects = 0
+            f.update_bearing(z, hx, h, rr)
+            used_los = True
+        if any_los_obs and not used_los:
+            self._rejects += 1
+        elif used_los:
+            self._rejects = 0
+        if not used_los:
+            p = f.P
+            p[:3, :3] += np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
+            # NLoS bearings, heavily de-weighted and thinned, only when no array is in LoS
+            self._nlos_count += 1
+            if self._nlos_count >= cfg.nlos_update_every:
+                self._nlos_count = 0
+                for st, ob, u, sm, nlos in per:
+                    if sm is None or not nlos:
+                        continue
+                    r_i = ranges.get(st.pose.id, 1.0)
+                    dt_i = (t_h - r_i / self.c) - t_e
+                    z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, sm.smoothed_unit, dt_i,
+                                                   cfg.nlos_bearing_sigma_rad)
+                    if f.mahalanobis2(z, h, rr, hx) <= cfg.gate_chi2:
+                        f.update_bearing(z, hx, h, rr)
+        else:
+            self._nlos_count = 0
+            self._last_los_t = t_h
+
+        # ---- motion pseudo-measurements
+        if heard:
+            if motion in ("hover", "yaw"):
+                f.zero_velocity((0, 1, 2), cfg.zupt_sigma_m_s)
+            elif motion == "horizontal":
+                f.zero_velocity((2,), cfg.level_sigma_m_s)
+                if self.speed.speed_m_s > 0.2:
+                    f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.15 * self.speed.speed_m_s)
+            elif motion == "vertical":
+                f.zero_velocity((0, 1), cfg.level_sigma_m_s)
+
+        # ---- aids
+        self._apply_aids(t_e, f)
+
+        # ---- divergence: LoS bearings consistently gated out -> re-acquire from scratch
+        if self._rejects >= cfg.reinit_after_rejects:
+            self._rejects = 0
+            self._notes.append(f"hold the track at t={t_h:.2f} s: LoS bearings rejected for "
+                               f"{cfg.reinit_after_rejects} windows, re-acquired")
+            self._reacquire_from(t_h, per, f)
+        return self._estimate(t_e, f.position, f.velocity, f.P, motion, per, used_los)
+
+    def _reacquire_from(self, t_h: float, per, f: AimFilter) -> None:
+        """Keep the range, snap the position onto the current LoS bearing (a jump: reset_counter)."""
+        for st, ob, u, sm, nlos in per:
+            if u is None or nlos:
+                continue
+            r = float(np.linalg.norm(f.position - st.pose.centre_m))
+            u_site = st.pose.to_site(u)
+            p = st.pose.centre_m + r * u_site
+            cov = np.outer(u_site, u_site) * 1.0 + np.eye(3) * (0.05 * r) ** 2
+            x0 = np.r_[p, 0.0, 0.0, 0.0]
+            p0 = np.zeros((6, 6))
+            p0[:3, :3] = cov
+            p0[3:, 3:] = np.eye(3) * 0.5**2
+            self._filter = AimFilter(x0, p0, f.t_s)
+            self._resets += 1
+            return
+
+    def _apply_aids(self, t_e: float, f: AimFilter) -> None:
+        cfg = self.cfg
+        z_alt = self.aids.altitude_at(t_e)
+        if np.isfinite(z_alt):
+            f.altitude(z_alt, cfg.altitude_sigma_m)
+        if self._route is not None:
+            n1, n2, foot = _route_normal(self._route, f.position)
+            h = np.zeros((2, 6))
+            h[0, :3], h[1, :3] = n1, n2
+            f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
+
+    # ================================================================== paper step
+    def _paper_step(self, t_h: float, per, motion: Motion, heard: bool, a_z: float, dt: float) -> Estimate:
+        pf = self._paper
+        t_e, ranges = self._emission_epoch(t_h, pf.position, per)
+        t_e = max(t_e, pf.t_s + 1e-4)
+        los_obs = [(st, ob, u, sm) for st, ob, u, sm, nlos in per if u is not None and not nlos]
+        swapped = pf.step(t_e, motion=motion, heard=heard, a_z_m_s2=a_z if motion == "vertical" else 0.0,
+                          speed_m_s=self.speed.speed_m_s, accel_m_s2=self.speed.accel_m_s2,
+                          yaw_abs_rad=self.yaw.angle_rad, los=[(st.pose, u, self._sigma_xy(ob.doa.quality))
+                                                               for st, ob, u, sm in los_obs], c_m_s=self.c, t_h=t_h)
+        if motion != "yaw":
+            self.yaw.reset()
+        if swapped:
+            self._resets += 1
+        if los_obs:
+            self._last_los_t = t_h
+        z_alt = self.aids.altitude_at(t_e)
+        if np.isfinite(z_alt):
+            pf.altitude(z_alt, self.cfg.altitude_sigma_m)
+        cov6 = np.zeros((6, 6))
+        cov6[:3, :3] = pf.P
+        cov6[3:, 3:] = np.eye(3) * 0.5**2
+        return self._estimate(t_e, pf.position, pf.velocity, cov6, motion, per, bool(los_obs))
+
+    # ================================================================== output
+    def _estimate(self, t_e: float, p: np.ndarray, v: np.ndarray, cov: np.ndarray, motion: Motion, per,
+                  used_los: bool) -> Estimate:
+        cfg = self.cfg
+        t_h = self._t_last if self._t_last is not None else t_e
+        status: TrackStatus
+        silent_for = (t_h - self._last_heard) if self._last_heard is not None else float("inf")
+        los_age = (t_h - self._last_los_t) if self._last_los_t is not None else float("inf")
+        sig = float(np.sqrt(max(np.trace(cov[:3, :3]), 0.0) / 3.0))
+        if silent_for > cfg.silence_lost_s or (los_age > cfg.lost_after_s and self._last_los_t is not None):
+            status = "lost"
+            self._lost = True
+        elif los_age <= cfg.tracking_hold_s:
+            if self._lost:
+                self._lost = False
+                self._resets += 1
+            status = "tracking"
+        elif self._fix_source == "prior" and self._last_los_t is None:
+            status = "acquiring"
+        else:
+            status = "coasting"
+        los = any(u is not None and not nlos for st, ob, u, sm, nlos in per)
+        quality = float(np.clip(1.0 / (1.0 + sig**2), 0.0, 1.0) * (1.0 if los else 0.6))
+        if status == "lost":
+            quality = 0.0
+        return Estimate(
+            t_s=float(t_e),
+            position_m=(float(p[0]), float(p[1]), float(p[2])),
+            velocity_m_s=(float(v[0]), float(v[1]), float(v[2])),
+            covariance=np.array(cov, dtype=float, copy=True),
+            motion=motion,
+            los=bool(los),
+            quality=quality,
+            status=status,
+            reset_counter=self._resets,
+        )
+
+
+def _route_normal(route: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Two unit normals of the nearest route segment at p, and the foot of the perpendicular."""
+    a, b = route[:-1], route[1:]
+    ab = b - a
+    L2 = np.maximum((ab**2).sum(1), 1e-12)
+    s = np.clip(((p[None, :] - a) * ab).sum(1) / L2, 0.0, 1.0)
+    foot = a + s[:, None] * ab
+    k = int(np.argmin(((foot - p[None, :]) ** 2).sum(1)))
+    t = ab[k] / math.sqrt(L2[k])
+    ref = np.array([0.0, 0.0, 1.0]) if abs(t[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    n1 = np.cross(t, ref)
+    n1 /= np.linalg.norm(n1)
+    n2 = np.cross(t, n1)
+    return n1, n2, foot[k]

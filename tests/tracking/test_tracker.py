@@ -1,0 +1,151 @@
+"""The tracker end to end on synthetic observations: accuracy, classification, NLoS, time stamps.
+
+Figures (seeded synthetic suite, see synth.py), measured when these tolerances were set:
+one 6-mic array, 10 m square, take-off aid: mean 3-D error ~1.8 m (aim);
+four corner arrays with NLoS intervals: ~0.07 m (aim).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aim_mav.config import load_drone
+from aim_mav.records import BpfEstimate, DoaEstimate, Observation
+from aim_mav.tracking import Aids, Tracker, TrackingError
+from tests.tracking.synth import SynthRun, placement
+
+
+def run_tracker(run: SynthRun, *, mode: str = "aim", aids: Aids | None = None):
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, mode=mode, aids=aids or Aids())
+    out = []
+    for w, obs in enumerate(run.windows):
+        e = trk.update(obs[0].t_s, obs)
+        out.append((w, e, trk))
+    return trk, [(w, e) for w, e, _ in out]
+
+
+def errors(run: SynthRun, ests) -> np.ndarray:
+    return np.array([np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)) for _, e in ests if e is not None])
+
+
+def takeoff(run: SynthRun) -> Aids:
+    return Aids(takeoff_m=tuple(float(x) for x in run.truth.pos_m[0]))
+
+
+def test_one_array_square_accuracy_and_motion(square_one_array):
+    run = square_one_array
+    trk, ests = run_tracker(run, aids=takeoff(run))
+    err = errors(run, ests)
+    assert len(err) == len(run.windows)          # one estimate per update from the first fix on
+    assert err.mean() < 2.5                      # measured ~1.8 m (paper, real data: 1.43 m)
+    ok = [e.motion == run.truth.motion_at(e.t_s) for w, e in ests if e is not None and run.los[w].all()]
+    assert np.mean(ok) >= 0.90
+
+
+def test_four_array_fusion_accuracy_and_nlos_detection(square_four_arrays):
+    run = square_four_arrays
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
+    tp = fp = fn = 0
+    errs = []
+    for w, obs in enumerate(run.windows):
+        e = trk.update(obs[0].t_s, obs)
+        for k, a in enumerate(run.arrays):
+            det, truth = trk.arrays[a.id].nlos.nlos, not run.los[w, k]
+            tp += det and truth
+            fp += det and not truth
+            fn += truth and not det
+        if e is not None:
+            errs.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
+    assert trk.summary().fix_source == "triangulation"
+    assert np.mean(errs) < 0.3                   # measured ~0.07 m
+    assert tp / (tp + fp) >= 0.8 and tp / (tp + fn) >= 0.8
+
+
+def test_emission_time_stamps(square_four_arrays):
+    run = square_four_arrays
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
+    centres = np.array([a.position_m for a in run.arrays])
+    n = 0
+    for w, obs in enumerate(run.windows):
+        e = trk.update(obs[0].t_s, obs)
+        if e is None or w < 40:
+            continue
+        r = np.linalg.norm(centres - np.array(e.position_m), axis=1).min()
+        assert abs(e.t_s - (obs[0].t_s - r / run.c_m_s)) < 1e-3          # own range
+        r_true = np.linalg.norm(centres - run.truth.at(e.t_s), axis=1).min()
+        assert abs(e.t_s - (obs[0].t_s - r_true / run.c_m_s)) < 1e-3     # true range
+        n += 1
+    assert n > 500
+
+
+def test_coasting_through_3s_nlos(square_nlos_gap):
+    run = square_nlos_gap
+    trk, ests = run_tracker(run, aids=takeoff(run))
+    gap = [(w, e) for w, e in ests if e is not None and 19.3 <= e.t_s <= 22.0]
+    assert len(gap) >= 50                        # every update in the gap produced an estimate
+    sig = np.array([max(e.sigma_m) for _, e in gap])
+    assert sig[-1] > 1.5 * sig[0]
+    assert all(e.status in ("coasting", "lost") for _, e in gap[20:])
+    assert not any(e.los for _, e in gap[20:])
+
+
+# ---------------------------------------------------------------- bad input
+def _obs(t, aid="a1", *, bpf=None, doa=None, flags=frozenset()):
+    return Observation(t_s=t, array_id=aid, bpf=bpf, doa=doa, level_db=50.0, snr_db=10.0, flags=flags)
+
+
+def test_all_silent_never_crashes_and_says_so():
+    arr = [placement("a1", (0.0, 0.0, 0.0))]
+    trk = Tracker(arr, load_drone("dji_mini2"), speed_of_sound_m_s=343.0)
+    for k in range(100):
+        assert trk.update(0.05 * k, [_obs(0.05 * k, flags=frozenset({"silent"}))]) is None
+    s = trk.summary()
+    assert s.first_fix_t_s is None
+    assert any("hear the drone" in n for n in s.notes)
+    assert any("first fix" in n for n in s.notes)
+
+
+def test_never_los_and_never_hover_report(rng):
+    """Erratic DoAs (NLoS) for the whole flight and a drone that never hovers (always two peaks)."""
+    arr = [placement("a1", (0.0, 0.0, 0.0))]
+    trk = Tracker(arr, load_drone("dji_mini2"), speed_of_sound_m_s=343.0)
+    ests = []
+    for k in range(200):
+        t = 0.05 * k
+        doa = DoaEstimate(azimuth_rad=float(rng.uniform(-3, 3)), elevation_rad=float(rng.uniform(0.1, 1.0)), quality=0.3)
+        bpf = BpfEstimate(330.0, (322.0, 338.0), (60.0, 60.0), 0.8)
+        ests.append(trk.update(t, [_obs(t, bpf=bpf, doa=doa)]))
+    assert ests[-1] is not None                   # a (prior) fix after the timeout, then one per update
+    assert all(e is not None for e in ests[ests.index(next(e for e in ests if e is not None)):])
+    s = trk.summary()
+    assert not s.hover_calibrated
+    assert any("never seen hovering" in n for n in s.notes)
+    assert any("LoS bearing from array a1" in n for n in s.notes)
+    assert any("observe the range" in n for n in s.notes)
+    assert "could not" in s.report()
+
+
+def test_input_errors():
+    arr = [placement("a1", (0.0, 0.0, 0.0))]
+    drone = load_drone("dji_mini2")
+    with pytest.raises(TrackingError, match="mode must be 'aim' or 'paper'"):
+        Tracker(arr, drone, speed_of_sound_m_s=343.0, mode="best")  # type: ignore[arg-type]
+    with pytest.raises(TrackingError, match="speed_of_sound_m_s=34.3"):
+        Tracker(arr, drone, speed_of_sound_m_s=34.3)
+    with pytest.raises(TrackingError, match="distinct"):
+        Tracker(arr + arr, drone, speed_of_sound_m_s=343.0)
+    trk = Tracker(arr, drone, speed_of_sound_m_s=343.0)
+    with pytest.raises(TrackingError, match="unknown array id 'zz'"):
+        trk.update(0.0, [_obs(0.0, "zz")])
+    trk.update(1.0, [_obs(1.0)])
+    with pytest.raises(TrackingError, match="time went backwards"):
+        trk.update(0.5, [_obs(0.5)])
+    with pytest.raises(TrackingError, match="two observations from array 'a1'"):
+        trk.update(2.0, [_obs(2.0), _obs(2.0)])
+    with pytest.raises(TrackingError, match="takeoff_m"):
+        Aids(takeoff_m=(1.0, 2.0))  # type: ignore[arg-type]
+    with pytest.raises(TrackingError, match="route_m"):
+        Aids(route_m=[[0.0, 0.0, 1.0]])
+    with pytest.raises(TrackingError, match="altitude_source"):
+        Aids(altitude_source=([0.0, 1.0], [1.0]))
