@@ -1,4 +1,4 @@
-# A small lab (8 m x 6 m x 3 m) with one ReSpeaker 6-mic array on a 0.8 m tripod near a
+# A small lab (8 m x 6 m x 3 m) with one ReSpeaker 6-mic array on the floor (a 5 cm stand, facing up) near a
 # corner: the demo's site. Reflection coefficients (pressure) are estimates for painted
 # concrete walls (0.6), a hard floor (0.7) and an acoustic-tile ceiling (0.4).
 name: lab_small
@@ -10,5 +10,5 @@ temperature_c: 20.0
 arrays:
   - id: a1
     geometry: respeaker_6mic
-    position_m: [1.0, 1.0, 0.8]
+    position_m: [1.0, 1.0, 0.05]
     yaw_deg: 0.0

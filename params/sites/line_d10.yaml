@@ -8,6 +8,6 @@ room:
   reflection: {walls: 0.6, floor: 0.7, ceiling: 0.5}
 temperature_c: 20.0
 arrays:
-  - {id: a1, geometry: respeaker_6mic, position_m: [5.0, 1.0, 1.0]}
-  - {id: a2, geometry: respeaker_6mic, position_m: [15.0, 1.0, 1.0]}
-  - {id: a3, geometry: respeaker_6mic, position_m: [25.0, 1.0, 1.0]}
+  - {id: a1, geometry: respeaker_6mic, position_m: [5.0, 1.0, 0.05]}
+  - {id: a2, geometry: respeaker_6mic, position_m: [15.0, 1.0, 0.05]}
+  - {id: a3, geometry: respeaker_6mic, position_m: [25.0, 1.0, 0.05]}

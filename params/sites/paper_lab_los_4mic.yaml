@@ -1,6 +1,6 @@
 # paper_lab_los with the ReSpeaker 4-mic array instead of the 6-mic one (paper Fig. 16).
 # in the middle. The squares of Sec. 6.2/6.3 are centred on (9, 9); the ReSpeaker 6-mic
-# array stands on a 1.0 m tripod at the middle of the south side. Dimensions and reflection
+# array lies on the floor (5 cm stand, facing up) at the middle of the south side. Dimensions and reflection
 # coefficients (pressure: painted walls 0.5, concrete floor 0.6, ceiling 0.4) are
 # estimates: the paper gives the trajectories, not the hall.
 name: paper_lab_los_4mic
@@ -10,4 +10,4 @@ room:
   reflection: {walls: 0.5, floor: 0.6, ceiling: 0.4}
 temperature_c: 20.0
 arrays:
-  - {id: a1, geometry: respeaker_4mic, position_m: [9.0, 0.8, 1.0], yaw_deg: 0.0}
+  - {id: a1, geometry: respeaker_4mic, position_m: [9.0, 0.8, 0.05], yaw_deg: 0.0}

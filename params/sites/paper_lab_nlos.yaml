@@ -1,4 +1,4 @@
-# The paper's hall in NLoS (Sec. 6.1): a shelf in front of the array's tripod, 0.6 m from
+# The paper's hall in NLoS (Sec. 6.1): a shelf in front of the array, 0.6 m from
 # it, 7 m wide and 2.2 m high, so that no straight line from anywhere on the 10 m square
 # (x, y in [4, 14], z = 1.5) to the array is free: only diffracted and reflected sound
 # arrives (paper Fig. 10's dashed curves).
@@ -11,4 +11,4 @@ temperature_c: 20.0
 obstacles:
   - {name: shelf_front_a1, min_m: [5.5, 1.4, 0.0], max_m: [12.5, 1.8, 2.2]}
 arrays:
-  - {id: a1, geometry: respeaker_6mic, position_m: [9.0, 0.8, 1.0], yaw_deg: 0.0}
+  - {id: a1, geometry: respeaker_6mic, position_m: [9.0, 0.8, 0.05], yaw_deg: 0.0}

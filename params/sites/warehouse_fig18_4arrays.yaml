@@ -13,7 +13,7 @@ obstacles:
   - {name: rack_b2, min_m: [16.0, 3.0, 0.0], max_m: [17.0, 15.0, 4.0]}
   - {name: rack_wall_c, min_m: [20.0, 0.0, 0.0], max_m: [21.0, 16.5, 6.0]}
 arrays:
-  - {id: mic1, geometry: respeaker_6mic, position_m: [1.0, 1.0, 1.0], yaw_deg: 0.0}
-  - {id: mic2, geometry: respeaker_6mic, position_m: [1.0, 19.0, 1.0], yaw_deg: 0.0}
-  - {id: mic3, geometry: respeaker_6mic, position_m: [10.0, 0.5, 1.0], yaw_deg: 0.0}
-  - {id: mic4, geometry: respeaker_6mic, position_m: [29.0, 1.0, 1.0], yaw_deg: 0.0}   # point X
+  - {id: mic1, geometry: respeaker_6mic, position_m: [1.0, 1.0, 0.05], yaw_deg: 0.0}
+  - {id: mic2, geometry: respeaker_6mic, position_m: [1.0, 19.0, 0.05], yaw_deg: 0.0}
+  - {id: mic3, geometry: respeaker_6mic, position_m: [10.0, 0.5, 0.05], yaw_deg: 0.0}
+  - {id: mic4, geometry: respeaker_6mic, position_m: [29.0, 1.0, 0.05], yaw_deg: 0.0}   # point X
