@@ -262,6 +262,50 @@ def _lin_up(vc: np.ndarray, k0: int, n_blk: int, hop: int, fr: np.ndarray) -> np
     return (v[:-1, None] + (v[1:] - v[:-1])[:, None] * fr[None, :]).ravel()
 
 
+def _obstacle_terms(legs, img, centre, obstacles, centres, c, floor_z, dec):
+    """Detour, per-band attenuation, last edge point and length to it, on the control grid.
+
+    Obstacle geometry changes slowly, so it is evaluated every ``dec`` control points and
+    interpolated linearly (an on/off transition becomes a ramp of ``dec`` control steps;
+    at the shadow boundary the detour is zero, so delays stay continuous).
+    """
+    n_c = img.shape[0]
+    delta = np.zeros(n_c)
+    atten = np.zeros((len(centres), n_c))
+    vertex = np.full((n_c, 3), np.nan)
+    lead = np.zeros(n_c)
+    if not obstacles:
+        return delta, atten, vertex, lead
+    k = np.unique(np.r_[np.arange(0, n_c, dec), n_c - 1])
+    d_c = np.zeros(k.size)
+    a_c = np.zeros((len(centres), k.size))
+    v_c = np.full((k.size, 3), np.nan)
+    for li, (p, q) in enumerate(legs):
+        pk, qk = np.asarray(p)[k], np.asarray(q)[k]
+        for box in obstacles:
+            blocked, length, v = leg_detour(pk, qk, box, floor_z_m=floor_z)
+            if not blocked.any():
+                continue
+            d = length - np.linalg.norm(qk - pk, axis=-1)
+            d_c += d
+            a_c += maekawa_db(d[None, :], centres[:, None], c)
+            if li == len(legs) - 1:
+                has_v = blocked & np.all(np.isfinite(v), axis=-1)
+                v_c = np.where(has_v[:, None], v, v_c)
+    idx = np.arange(n_c)
+    delta = np.interp(idx, k, d_c)
+    atten = np.stack([np.interp(idx, k, a) for a in a_c])
+    has_c = np.all(np.isfinite(v_c), axis=-1)
+    if has_c.any():
+        near = np.interp(idx, k, has_c.astype(float)) > 0.0
+        kv = k[has_c]
+        vertex = np.stack([np.interp(idx, kv, v_c[has_c, j]) for j in range(3)], axis=-1)
+        vertex[~near] = np.nan
+        l_centre = np.linalg.norm(img - centre, axis=-1) + delta
+        lead = l_centre - np.where(near, np.linalg.norm(np.nan_to_num(vertex) - centre, axis=-1), 0.0)
+    return delta, atten, vertex, lead
+
+
 def propagate(
     source_pa_1m: np.ndarray,
     trajectory: Trajectory,
@@ -284,7 +328,7 @@ def propagate(
     ``source_pa_1m`` [shape=(n_src,)]: pressure at 1 m, sample k emitted at
     ``source_t0_s + k / fs``; ``mic_groups``: per array the microphone positions in the
     site frame [shape=(n_mics, 3)]. Returns per group [shape=(n_mics, n_samples)], sample j
-    received at ``out_t0_s + j / fs``. ``progress(fraction)`` is called as work proceeds.
+    received at ``out_t0_s + j / fs`` (float32). ``progress(fraction)`` is called as work proceeds.
     """
     fs = float(sample_rate_hz)
     c = speed_of_sound_m_s
@@ -300,12 +344,13 @@ def propagate(
     floor_z = room.min_m[2] if room is not None else None
     chunk_blocks = max(1, 65536 // hop)
     fr = np.arange(hop) / hop
+    dec = max(1, int(round(fs / hop / 50.0)))  # obstacle geometry at ~50 Hz
     total_steps = sum(len(paths) * g.shape[0] for g in mic_groups)
     step = 0
     outs = []
     for mics in mic_groups:
         mics = np.asarray(mics, float)
-        out = np.zeros((mics.shape[0], n_blocks * hop))
+        out = np.zeros((mics.shape[0], n_blocks * hop), dtype=np.float32)  # float32: memory of long multi-array renders
         centre = mics.mean(axis=0)
         for _name, sign, off, rho, axis, plane in paths:
             # emission time for the array centre and geometry of obstacles
@@ -321,25 +366,9 @@ def propagate(
                 legs = [(src, refl_pt), (refl_pt, np.broadcast_to(centre, src.shape))]
             else:
                 legs = [(src, np.broadcast_to(centre, src.shape))]
-            delta = np.zeros(n_c)
-            atten = np.zeros((len(centres), n_c))
-            vertex = np.full((n_c, 3), np.nan)
-            lead = np.zeros(n_c)  # path length from (image) source to the vertex
-            for li, (p, q) in enumerate(legs):
-                for box in obstacles:
-                    blocked, length, v = leg_detour(p, q, box, floor_z_m=floor_z)
-                    if not blocked.any():
-                        continue
-                    d = length - np.linalg.norm(q - p, axis=-1)
-                    delta += d
-                    atten += maekawa_db(d[None, :], centres[:, None], c)
-                    if li == len(legs) - 1:
-                        has_v = blocked & np.all(np.isfinite(v), axis=-1)
-                        vertex = np.where(has_v[:, None], v, vertex)
+            delta, atten, vertex, lead = _obstacle_terms(legs, img, centre, obstacles, centres, c, floor_z, dec)
             has_vertex = np.all(np.isfinite(vertex), axis=-1)
             l_centre = np.linalg.norm(img - centre, axis=-1) + delta
-            if has_vertex.any():
-                lead = l_centre - np.where(has_vertex, np.linalg.norm(np.nan_to_num(vertex) - centre, axis=-1), 0.0)
             gain_b = 10.0 ** (-(alpha[:, None] * l_centre[None, :] + atten) / 20.0)  # (n_b, n_c)
             # band-weighted source for this path, on the emission-time axis
             t_e_c = t_r - tau_c
