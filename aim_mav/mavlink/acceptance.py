@@ -23,7 +23,8 @@ VISION_POSITION_ESTIMATE, VISION_SPEED_ESTIMATE, ODOMETRY and GPS_INPUT and retu
   block); ArduPilot: finite c[0] with NaN attitude variances (15, 18, 20) trips
   "cnstring_nan" (PreArm internal error 0x400).
 * Reset handling: a position step of more than ``max_step_m`` between consecutive samples is
-  refused unless ``reset_counter`` changed (ArduPilot refused a 3 m step for ~3 s).
+  refused unless ``reset_counter`` changed; after ``step_reset_after_s`` (3 s) of refusals the
+  EKF resets to the new position silently (both seen on ArduPilot SITL).
 * ODOMETRY quality < 0 (failure) is not fused (VISO_QUAL_MIN / EKF2_EV_QMIN default 0).
 * Origin before use: position messages are refused until SET_GPS_GLOBAL_ORIGIN arrived.
 """
@@ -57,6 +58,7 @@ class StreamState:
     last_position: tuple[float, float, float] | None = None
     last_reset: int | None = None
     fusing: bool = False
+    step_refused_since_usec: int | None = None
     n: int = 0
     dts_s: list[float] = field(default_factory=list)
 
@@ -71,6 +73,7 @@ class ExtNavChecker:
     def __init__(
         self, flavor: str, *, require_origin: bool = True, max_step_m: float = 2.0,
         min_spacing_s: float = 0.020, timeout_s: float = 0.400, start_gap_s: float = 0.200,
+        step_reset_after_s: float = 3.0,
     ) -> None:
         if flavor not in ("ardupilot", "px4"):
             raise ValueError(f"{flavor=} must be 'ardupilot' or 'px4'")
@@ -80,6 +83,8 @@ class ExtNavChecker:
         self.min_spacing_s = min_spacing_s
         self.timeout_s = timeout_s
         self.start_gap_s = start_gap_s
+        self.step_reset_after_s = step_reset_after_s
+        self.silent_resets = 0
         self.origin_set = False
         self.streams: dict[str, StreamState] = {}
         self.resets = 0
@@ -208,7 +213,14 @@ class ExtNavChecker:
         if t in _POSITION_TYPES and st.last_position is not None:
             step = math.dist(st.last_position, (msg.x, msg.y, msg.z))
             if step > self.max_step_m and getattr(msg, "reset_counter", None) == st.last_reset:
-                return Verdict(False, f"position step of {step:.1f} m without a reset_counter change")
+                # seen on ArduPilot SITL: a 3 m step was refused for about 3 s, then the EKF
+                # reset to it silently
+                if st.step_refused_since_usec is None:
+                    st.step_refused_since_usec = usec
+                if (usec - st.step_refused_since_usec) * 1e-6 < self.step_reset_after_s:
+                    return Verdict(False, f"position step of {step:.1f} m without a reset_counter change")
+                self.silent_resets += 1
+            st.step_refused_since_usec = None
         return Verdict(True)
 
     def _quaternion(self, q: list[float]) -> Verdict:

@@ -23,6 +23,12 @@ What it does (DESIGN.md, "MAVLink bridge"; each rule is tested in tests/mavlink)
 * Rate control: an estimate is sent only if >= 1/``max_rate_hz`` (20..50 Hz, so >= 20 ms)
   passed on that clock since the last one sent; faster input is decimated. Each estimate is
   sent at most once, never queued: nothing stale is ever sent, not after a reconnect either.
+* A position step over ``auto_reset_step_m`` (2 m) that the estimate's own ``reset_counter``
+  does not announce bumps ours, so the EKF resets rather than refusing the step for seconds.
+* Latency: ``time_usec`` is the publish time on the link clock; publish-to-wire is < 1 ms
+  (tools/bench_mavlink.py). The age of an estimate when published (tracker window + the
+  emission-time correction) is what VISO_DELAY_MS (<= 250 ms) / EKF2_EV_DELAY (<= 300 ms) must
+  be set to; ``aim-mav audit --latency-ms`` checks them against that budget.
 * Track events as STATUSTEXT: acquired, NLoS, LoS, lost, re-acquired. Lost (status "lost",
   or no estimate for ``lost_timeout_s``) stops external navigation; re-acquisition bumps
   ``reset_counter`` so the EKF resets to the new position instead of refusing the jump.
@@ -190,6 +196,7 @@ class Bridge:
         adsb: bool = True, adsb_interval_s: float = 0.5, icao_base: int = 0xA1E000,
         wait_for_origin: bool = True, send_coasting: bool = False, nav_track_id: int | None = None,
         poll_s: float = 0.005, on_message: Callable[[str, Any], None] | None = None,
+        auto_reset_step_m: float | None = 2.0,
     ) -> None:
         m = mavlink()
         if flavor not in FLAVORS:
@@ -233,6 +240,8 @@ class Bridge:
         self.poll_s = poll_s
         self.on_message = on_message
         self.signing_key = signing_key
+        self.auto_reset_step_m = auto_reset_step_m
+        self._last_nav: tuple[tuple[float, float, float], int] | None = None  # (position, estimate reset_counter)
 
         self._tx_lock = threading.Lock()
         self._state_lock = threading.RLock()
@@ -361,6 +370,8 @@ class Bridge:
                 self._event(tr, e.track_id, "acquired")
             elif tr.state == "lost":
                 self._resets += 1
+                if e.track_id == self.nav_track_id:
+                    self._last_nav = None  # this reset already covers the jump
                 self._event(tr, e.track_id, "re-acquired")
             if tr.los and not e.los:
                 tr.los = False
@@ -385,6 +396,15 @@ class Bridge:
             if not targets:
                 return self._drop("not ready")
             self._last_nav_clock_s = now_s
+            if (self.auto_reset_step_m is not None and self._last_nav is not None
+                    and self._last_nav[1] == e.reset_counter
+                    and math.dist(self._last_nav[0], e.position_m) > self.auto_reset_step_m):
+                # the estimate jumped but its source did not say so: bump reset_counter so the
+                # EKF resets instead of refusing the step (DESIGN.md rule 7)
+                self._resets += 1
+                self._events.append(f"position step of {math.dist(self._last_nav[0], e.position_m):.1f} m: "
+                                    "reset_counter bumped")
+            self._last_nav = (e.position_m, e.reset_counter)
             rc = (e.reset_counter + self._resets) % 256
             msgs = encode_estimate(e, time_usec=usec, reset_counter=rc, flavor=self.flavor,
                                    messages=self.messages, origin=self.origin)

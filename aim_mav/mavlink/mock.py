@@ -29,6 +29,8 @@ from collections import Counter
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 from aim_mav.mavlink._dialect import mavlink, new_mav
 from aim_mav.mavlink.acceptance import EXT_NAV_TYPES, ExtNavChecker
 from aim_mav.mavlink.params import DEFAULT_PARAMS
@@ -73,7 +75,14 @@ class MockReport:
     resets_seen: int
     reboots: int
     rates_hz: dict[str, float]
+    silent_resets: int = 0                  # refused steps the EKF gave in to after 3 s
+    position_noise_m: float = float("nan")  # median 1-sigma the EKF would use (see MockAutopilot)
     positions: tuple[AcceptedPosition, ...] = field(default=(), repr=False)
+
+    @property
+    def rate_window_ok(self) -> bool:
+        """Every external-nav stream at a median 20..50 Hz (DESIGN.md rule 3)."""
+        return bool(self.rates_hz) and all(20.0 <= r <= 50.0 for r in self.rates_hz.values())
 
     @property
     def acceptance(self) -> float:
@@ -84,6 +93,7 @@ class MockReport:
         d = asdict(self)
         d.pop("positions")
         d["acceptance"] = self.acceptance
+        d["rate_window_ok"] = self.rate_window_ok
         return d
 
     def to_json(self) -> str:
@@ -136,6 +146,7 @@ class MockAutopilot:
         self._bad = 0
         self._said_using = False
         self._had_peer = False
+        self._noise_m: list[float] = []
 
     # -- lifecycle ----------------------------------------------------------------------
     def _new_boot(self) -> None:
@@ -233,6 +244,8 @@ class MockAutopilot:
                 timesync_replies=self._ts_replies, statustexts=tuple(self._texts), bad_frames=self._bad,
                 unsigned_rejected=self._rx.signing.reject_count, resets_seen=self.checker.resets,
                 reboots=self._reboots, rates_hz=self.checker.rates_hz(), positions=tuple(self._positions),
+                silent_resets=self.checker.silent_resets,
+                position_noise_m=float(np.median(self._noise_m)) if self._noise_m else float("nan"),
             )
 
     # -- loop ---------------------------------------------------------------------------
@@ -371,6 +384,24 @@ class MockAutopilot:
             param_id=name.encode("ascii"), param_value=v, param_type=ptype,
             param_count=len(self.params), param_index=index))
 
+    def _position_noise_m(self, msg: Any) -> float:
+        """The position 1-sigma the EKF will use for this sample.
+
+        ArduPilot: ``max(VISO_POS_M_NSE, cbrt(c0^2 + c6^2 + c11^2))`` (its collapse of our
+        covariance, DESIGN.md rule 5); PX4 (EKF2_EV_NOISE_MD 0): ``max(EKF2_EVP_NOISE,
+        sqrt(max(c0, c6)))`` horizontally.
+        """
+        c = list(msg.covariance if hasattr(msg, "covariance") else msg.pose_covariance)
+        if self.flavor == "ardupilot":
+            floor = float(self.params.get("VISO_POS_M_NSE", 0.2))
+            if math.isnan(c[0]):
+                return floor
+            return max(floor, float(np.cbrt(c[0] ** 2 + c[6] ** 2 + c[11] ** 2)))
+        floor = float(self.params.get("EKF2_EVP_NOISE", 0.1))
+        if math.isnan(c[0]):
+            return floor
+        return max(floor, math.sqrt(max(c[0], c[6])))
+
     def _judge(self, msg: Any) -> None:
         t = msg.get_type()
         mavlink2 = bytes(msg.get_msgbuf()[:1]) == b"\xfd"
@@ -378,6 +409,8 @@ class MockAutopilot:
         usec = int(getattr(msg, "usec", getattr(msg, "time_usec", 0)))
         if v.accepted:
             self._accepted[t] += 1
+            if t in ("VISION_POSITION_ESTIMATE", "ODOMETRY"):
+                self._noise_m.append(self._position_noise_m(msg))
             if t in ("VISION_POSITION_ESTIMATE", "ODOMETRY") and self.keep_positions:
                 self._positions.append(AcceptedPosition(
                     t, usec, float(msg.x), float(msg.y), float(msg.z), int(msg.reset_counter), time.monotonic()))

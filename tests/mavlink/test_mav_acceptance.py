@@ -176,3 +176,35 @@ def test_unit_quaternion_and_nan_angles_accepted():
     q = np.array([0.9, 0.1, 0.1, 0.1])
     q /= np.linalg.norm(q)
     assert c.check(_odom(1_000_000, q=tuple(q), frame=m.MAV_FRAME_LOCAL_NED), mavlink2=True).accepted
+
+
+def test_refused_step_is_accepted_after_3_s_like_ardupilot():
+    c = ExtNavChecker("ardupilot", require_origin=False)
+    t = 1_000_000
+    assert c.check(_vpe(t, x=0.0), mavlink2=True).accepted
+    verdicts = [c.check(_vpe(t + k * 33_000, x=3.0), mavlink2=True).accepted for k in range(1, 100)]
+    first_ok = verdicts.index(True)
+    assert not any(verdicts[:first_ok]) and all(verdicts[first_ok:])
+    assert 3.0 <= (first_ok) * 0.033 <= 3.1 and c.silent_resets == 1
+
+
+def test_report_noise_and_rate_window(origin, estimates):
+    with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot") as ap:
+        with Bridge([ap.connect_url], flavor="ardupilot", origin=origin, clock=SimulatedClock()) as br:
+            assert br.wait_ready(3.0)
+            s = stream_estimates(br, estimates(t_end_s=3.0))
+            r = _wait_counts(ap, 2 * s.n_sent)
+    # sigma 5 cm: c0 = c6 = 0.0025, c11 = 0.01 -> cbrt(2 * 0.0025^2 + 0.01^2) = 0.0476 < VISO_POS_M_NSE 0.2
+    assert r.position_noise_m == pytest.approx(0.2)
+    assert r.rate_window_ok and r.to_dict()["rate_window_ok"]
+
+
+@pytest.mark.parametrize("flavor,messages", [("ardupilot", ["odometry", "vision_speed"]),
+                                             ("px4", ["vision_position", "vision_speed"])])
+def test_other_message_sets_are_accepted_too(flavor, messages, origin, estimates):
+    with MockAutopilot("udpin:127.0.0.1:0", flavor=flavor) as ap:
+        with Bridge([ap.connect_url], flavor=flavor, origin=origin, clock=SimulatedClock(), messages=messages) as br:
+            assert br.wait_ready(3.0)
+            s = stream_estimates(br, estimates(t_end_s=5.0))
+            r = _wait_counts(ap, 2 * s.n_sent)
+    assert r.n_rejected == 0 and r.n_accepted == 2 * s.n_sent == 300

@@ -232,3 +232,22 @@ def test_importing_the_package_loads_no_pymavlink():
     code = "import sys, aim_mav.mavlink; print(any(k.startswith('pymavlink') for k in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "False"
+
+
+def test_unannounced_jump_bumps_reset_counter(origin, estimates):
+    est = list(estimates(t_end_s=2.0))
+    with MockAutopilot("udpin:127.0.0.1:0", flavor="px4") as ap:
+        with Bridge([ap.connect_url], flavor="px4", origin=origin, clock=SimulatedClock()) as br:
+            assert br.wait_ready(3.0)
+            out = []
+            for i, e in enumerate(est):
+                if i >= 30:   # the tracker swapped hypotheses: +4 m east, reset_counter unchanged
+                    e = dataclasses.replace(e, position_m=(e.position_m[0] + 4.0, *e.position_m[1:]))
+                br.clock.set_s(1.0 + e.t_s)
+                out.append(br.publish(e))
+            time.sleep(0.2)
+            r = ap.report()
+            ev = br.status().events
+    assert [x.reset_counter for x in out[28:32]] == [0, 0, 1, 1]
+    assert any("reset_counter bumped" in x for x in ev)
+    assert r.n_rejected == 0 and r.n_accepted == 60
