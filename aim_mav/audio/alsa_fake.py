@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FakeArray", "FifoFeeder", "alsa_config", "fake_alsa_arrays", "to_int16_frames"]
+__all__ = ["FakeArray", "FifoFeeder", "LiveReplay", "alsa_config", "fake_alsa_arrays", "replay_manifest_live", "to_int16_frames"]
 
 _F_SETPIPE_SZ = 1031  # fcntl.F_SETPIPE_SZ (Linux), absent from older Pythons' fcntl
 
@@ -239,3 +239,90 @@ def fake_alsa_arrays(directory: str | os.PathLike[str], devices: Sequence[FakeAr
                 f.unlink()
             except OSError:
                 pass
+
+
+@dataclass(frozen=True, eq=False)
+class LiveReplay:
+    """A recording playing on fake capture devices, and the site that names them.
+
+    ``site`` is the manifest's arrays with ``device`` set to their fake devices (pass it
+    to :class:`aim_mav.audio.live.SiteCapture`); ``feeders`` by array id. Captured frames
+    are device full scale; multiply by ``units_per_full_scale`` to get the recording's
+    units back (``units``: ``"pascal"`` or ``"full_scale"``), e.g. for the front end.
+    Call :meth:`start` once the capture is open: the feeders then write in step.
+    """
+
+    site: object  # aim_mav.config.Site
+    feeders: dict
+    units: str
+    units_per_full_scale: float
+    duration_s: float
+
+    def start(self) -> None:
+        for f in self.feeders.values():
+            f.start()
+
+    def stop(self) -> None:
+        for f in self.feeders.values():
+            f.stop()
+
+
+@contextmanager
+def replay_manifest_live(
+    manifest_path: str | os.PathLike[str],
+    directory: str | os.PathLike[str],
+    *,
+    speed: float = 1.0,
+    loop: bool = False,
+    chunk_frames: int = 480,
+    peak_full_scale: float = 0.5,
+) -> Iterator[LiveReplay]:
+    """Play a recording (manifest + WAVs) on one fake ALSA array per manifest array.
+
+    Each array's WAV channels are written to a device named ``aimfake_<id>`` with the
+    geometry's ``device_channels`` (the manifest's channel map places the microphones, so
+    the site's channel map reads them back), int16, one scale for all arrays
+    (``peak_full_scale`` at the loudest sample), at ``speed`` x real time; after the end
+    the devices deliver silence (or the recording again with ``loop``). ``chunk_frames``
+    must equal the capture's ``blocksize_frames``.
+    """
+    from dataclasses import replace
+
+    from aim_mav.audio.recording import open_recording, read_wav
+    from aim_mav.config import Site
+
+    rec = open_recording(manifest_path)
+    m = rec.manifest
+    audio = {}
+    peak = 0.0
+    for a in m.arrays:
+        _, x = read_wav(a.wav_path, units=m.units)
+        x = x[:, : rec.n_samples]
+        n_dev = max(a.placement.geometry.device_channels, max(a.placement.channels) + 1, x.shape[0])
+        dev = np.zeros((n_dev, x.shape[1]))
+        dev[: x.shape[0]] = x
+        audio[a.id] = dev
+        peak = max(peak, float(np.max(np.abs(x))) if x.size else 0.0)
+    scale = peak_full_scale / peak if peak > 0 else 1.0
+    names = {a.id: "aimfake_" + "".join(ch if ch.isalnum() else "_" for ch in a.id) for a in m.arrays}
+    fakes = [FakeArray(names[a.id], audio[a.id].shape[0], m.sample_rate_hz) for a in m.arrays]
+    with fake_alsa_arrays(directory, fakes) as fds:
+        feeders = {
+            a.id: FifoFeeder(fds[names[a.id]], to_int16_frames(audio[a.id] * scale), sample_rate_hz=m.sample_rate_hz,
+                             chunk_frames=chunk_frames, loop=loop, speed=speed)
+            for a in m.arrays
+        }
+        site = Site(
+            name=m.path.parent.name or "replay",
+            arrays=tuple(replace(a.placement, device=names[a.id]) for a in m.arrays),
+            temperature_c=m.temperature_c if m.temperature_c is not None else 20.0,
+            origin=m.origin,
+            source=str(m.path),
+        )
+        replay = LiveReplay(site, feeders, m.units, 1.0 / scale, rec.duration_s)
+        try:
+            yield replay
+        finally:
+            for f in feeders.values():
+                if f._thread.is_alive():
+                    f.stop()

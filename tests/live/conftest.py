@@ -22,12 +22,18 @@ def _portaudio():
     return sounddevice
 
 
-@pytest.fixture(scope="module")
-def fake_arrays(tmp_path_factory):
-    """{device name: FIFO fd} for DEVICES, visible to PortAudio for this module."""
+@pytest.fixture(scope="session")
+def portaudio():
+    """sounddevice with PortAudio's ALSA host API, or skip saying what is missing."""
     sd = _portaudio()
     if not any(h["name"] == "ALSA" for h in sd.query_hostapis()):
         pytest.skip("PortAudio was built without ALSA")
+    return sd
+
+
+@pytest.fixture(scope="module")
+def fake_arrays(portaudio, tmp_path_factory):
+    """{device name: FIFO fd} for DEVICES, visible to PortAudio for this module."""
     with fake_alsa_arrays(tmp_path_factory.mktemp("alsa"), DEVICES) as fds:
         yield fds
 
