@@ -8,7 +8,8 @@ and self-noise. Target (issue 2): >= 4x real time on ONE core. Run as
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python tools/bench_sim.py [--repeat 3] [--profile]
 
 The thread variables are also set here before numpy is imported. Prints a table with the
-median over the repeats (the machine is shared: quote medians).
+median over the repeats of wall time and of process CPU time (the machine is shared: when
+other jobs load it, wall time measures them too; CPU time is what one core spends).
 """
 
 from __future__ import annotations
@@ -67,20 +68,23 @@ def main() -> int:
         cProfile.runctx("render_audio(scn, seed=0)", globals(), locals(), "/tmp/bench_sim.prof")
         pstats.Stats("/tmp/bench_sim.prof").sort_stats("cumulative").print_stats(25)
         return 0
-    walls = []
+    walls, cpus = [], []
     for i in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = render_audio(scn, seed=i)
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     dur = res.duration_s
     n_ch = sum(a.shape[0] for a in res.audio.values())
-    med = statistics.median(walls)
+    med, med_cpu = statistics.median(walls), statistics.median(cpus)
     print(f"{'scenario':<12} {'audio_s':>8} {'channels':>8} {'paths':>5} {'rate_hz':>7} {'wall_s(med)':>11} "
-          f"{'audio_s/wall_s':>14} {'target':>6}")
+          f"{'audio_s/wall_s':>14} {'cpu_s(med)':>10} {'audio_s/cpu_s':>13} {'target':>6}")
     print(f"{scn.name:<12} {dur:8.1f} {n_ch:8d} {paths:5d} {res.sample_rate_hz:7d} {med:11.2f} {dur / med:14.2f} "
-          f"{'>= 4':>6}")
-    print(f"runs: {', '.join(f'{w:.2f}' for w in walls)} s wall; threads: OMP={os.environ['OMP_NUM_THREADS']} "
-          f"OPENBLAS={os.environ['OPENBLAS_NUM_THREADS']}")
+          f"{med_cpu:10.2f} {dur / med_cpu:13.2f} {'>= 4':>6}")
+    print(f"runs: wall {', '.join(f'{w:.2f}' for w in walls)} s; cpu {', '.join(f'{w:.2f}' for w in cpus)} s; "
+          f"threads: OMP={os.environ['OMP_NUM_THREADS']} OPENBLAS={os.environ['OPENBLAS_NUM_THREADS']}; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print("cpu_s is the process's CPU time: on a shared machine it is what one dedicated core would take.")
     return 0
 
 

@@ -95,7 +95,7 @@ def rotor_sound(
     n_h = int(np.sum(np.arange(1, harm.size + 1) * profile.bpf_range_hz[1] < nyq))
     # complex amplitudes c_k = a_k e^{i phi_k}: sum_k a_k sin(k theta + phi_k) = Im(sum_k c_k z^k),
     # z = e^{i theta}, evaluated by Horner's rule (one exp per sample instead of one sin per harmonic)
-    coef = harm[:n_h] * np.exp(1j * phases[:, :n_h])  # (n_rot, n_h)
+    coef = (harm[:n_h] * np.exp(1j * phases[:, :n_h])).astype(np.complex64)  # (n_rot, n_h)
     chunk = 1 << 15
     for i in range(n_rot):
         theta = (2.0 * math.pi / fs) * np.cumsum(bpf[i])
@@ -103,8 +103,8 @@ def rotor_sound(
         amp = scale * (bpf[i] / profile.hover_bpf_hz) ** amplitude_exponent
         for a in range(0, n_samples, chunk):
             th = theta[a:a + chunk]
-            z = np.exp(1j * th)
-            acc = np.full(th.shape, coef[i, n_h - 1], dtype=complex)
+            z = np.exp(1j * th).astype(np.complex64)  # phase in float64, the sum in single precision
+            acc = np.full(th.shape, coef[i, n_h - 1], dtype=np.complex64)
             for k in range(n_h - 2, -1, -1):
                 acc *= z
                 acc += coef[i, k]
@@ -167,7 +167,7 @@ def speech_like(spl_1m_db: float, *, sample_rate_hz: int, n_samples: int, rng: n
 
 def self_noise(spl_db: float, n_mics: int, n_samples: int, rng: np.random.Generator) -> np.ndarray:
     """Microphone self-noise [shape=(n_mics, n_samples)]: white, independent, ``spl_db`` equivalent input level."""
-    return spl_to_rms_pa(spl_db) * rng.standard_normal((n_mics, n_samples))
+    return spl_to_rms_pa(spl_db) * rng.standard_normal((n_mics, n_samples), dtype=np.float32)
 
 
 def diffuse_noise(spl_db: float, mics_m: np.ndarray, n_samples: int, *, sample_rate_hz: int, speed_of_sound_m_s: float,
@@ -193,8 +193,11 @@ def diffuse_noise(spl_db: float, mics_m: np.ndarray, n_samples: int, *, sample_r
     mixers = v * np.sqrt(np.clip(w, 0.0, None))[:, None, :]  # (n_cells, n_mics, n_mics): C C^T = Gamma
     f = np.arange(n_f) * df
     shape = np.where(f >= f_lo_hz, (np.maximum(f, f_lo_hz) / 1000.0) ** (slope_db_oct / 6.0206), 0.0)
-    spec = rng.standard_normal((n_mics, n_f)) + 1j * rng.standard_normal((n_mics, n_f))
-    spec *= shape
+    spec = np.empty((n_mics, n_f), np.complex64)
+    spec.real = rng.standard_normal((n_mics, n_f), dtype=np.float32)
+    spec.imag = rng.standard_normal((n_mics, n_f), dtype=np.float32)
+    spec *= shape.astype(np.float32)
+    mixers = mixers.astype(np.float32)
     for k, a in enumerate(starts):
         spec[:, a:a + per_cell] = mixers[k] @ spec[:, a:a + per_cell]
     x = sfft.irfft(spec, n_fft, axis=-1)[:, :n_samples]

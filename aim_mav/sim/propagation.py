@@ -89,15 +89,15 @@ def split_bands(x: np.ndarray, sample_rate_hz: int, *, centres_hz: np.ndarray = 
     """Octave bands [shape=(n_bands, n)] of ``x`` whose sum is ``x`` (raised-cosine crossovers)."""
     n = x.shape[-1]
     n_fft = sfft.next_fast_len(n, real=True)
-    spec = sfft.rfft(x, n_fft)
+    spec = sfft.rfft(np.asarray(x, np.float32), n_fft)  # single precision: ample for audio, 2x faster
     f = np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz)
     edges = np.sqrt(centres_hz[:-1] * centres_hz[1:])
     lf = np.log2(np.maximum(f, 1.0))
     rises = [0.5 - 0.5 * np.cos(math.pi * np.clip((lf - math.log2(e)) / 0.5 + 0.5, 0.0, 1.0)) for e in edges]
     masks = [1.0 - rises[0]] + [rises[k] - rises[k + 1] for k in range(len(rises) - 1)]
-    out = np.empty((len(centres_hz), n))
+    out = np.empty((len(centres_hz), n), np.float32)
     for b, m in enumerate(masks):
-        out[b] = sfft.irfft(spec * m, n_fft)[:n]
+        out[b] = sfft.irfft(spec * m.astype(np.float32), n_fft)[:n]
     out[-1] = x - out[:-1].sum(axis=0)  # the top band is the rest: the bands sum to x exactly
     return out
 
@@ -249,10 +249,10 @@ def _lagrange_read(xp: np.ndarray, pos: np.ndarray) -> np.ndarray:
     c3 = (x_2 - x_-1)/6 + (x_0 - x_1)/2, c1 = x_1 - x_0 - c2 - c3.
     """
     i = np.clip(pos.astype(np.int64), 1, xp.size - 3)
-    d = pos - i
+    d = (pos - i).astype(xp.dtype)
     xm1, x0, x1, x2 = xp[i - 1], xp[i], xp[i + 1], xp[i + 2]
     c2 = 0.5 * (xm1 + x1) - x0
-    c3 = (x2 - xm1) * (1.0 / 6.0) + 0.5 * (x0 - x1)
+    c3 = (x2 - xm1) * np.float32(1.0 / 6.0) + 0.5 * (x0 - x1)
     c1 = x1 - x0 - c2 - c3
     return ((c3 * d + c2) * d + c1) * d + x0
 
@@ -344,6 +344,7 @@ def propagate(
     floor_z = room.min_m[2] if room is not None else None
     chunk_blocks = max(1, 65536 // hop)
     fr = np.arange(hop) / hop
+    fr32 = fr.astype(np.float32)
     dec = max(1, int(round(fs / hop / 50.0)))  # obstacle geometry at ~50 Hz
     total_steps = sum(len(paths) * g.shape[0] for g in mic_groups)
     step = 0
@@ -375,15 +376,15 @@ def propagate(
             n_src = source_pa_1m.size
             n_sb = -(-n_src // hop)
             t_src_c = source_t0_s + np.arange(n_sb + 1) * hop / fs
-            yp = np.zeros(n_sb * hop)
+            yp = np.zeros(n_sb * hop, np.float32)
             for b in range(len(centres)):
                 gb = np.interp(t_src_c, t_e_c, gain_b[b])
                 if np.ptp(gb) < 1e-9 * max(gb[0], 1e-30):
                     yp[:n_src] += gb[0] * bands[b]
                 else:
-                    yp[:n_src] += _lin_up(gb, 0, n_sb, hop, fr)[:n_src] * bands[b]
+                    yp[:n_src] += _lin_up(gb.astype(np.float32), 0, n_sb, hop, fr32)[:n_src] * bands[b]
             yp = yp[:n_src]
-            xp = np.concatenate([np.zeros(pad_lo), yp, np.zeros(pad_hi)])
+            xp = np.concatenate([np.zeros(pad_lo, np.float32), yp, np.zeros(pad_hi, np.float32)])
             for m in range(mics.shape[0]):
                 mic = mics[m]
                 if has_vertex.any():
@@ -403,7 +404,7 @@ def propagate(
                 for k0 in range(0, n_blocks, chunk_blocks):
                     nb = min(chunk_blocks, n_blocks - k0)
                     pos = _lin_up(read_c, k0, nb, hop, fr)
-                    gg = _lin_up(g, k0, nb, hop, fr)
+                    gg = _lin_up(g.astype(np.float32), k0, nb, hop, fr32)
                     out[m, k0 * hop:(k0 + nb) * hop] += gg * _lagrange_read(xp, pos)
                 step += 1
                 if progress is not None:
