@@ -36,8 +36,10 @@ enumerates devices once, so :func:`fake_alsa_arrays` re-initialises it
 
 from __future__ import annotations
 
+import array
 import fcntl
 import os
+import termios
 import threading
 import time
 from collections.abc import Iterator, Sequence
@@ -47,7 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FakeArray", "FifoFeeder", "LiveReplay", "alsa_config", "fake_alsa_arrays", "replay_manifest_live", "to_int16_frames"]
+__all__ = ["FakeArray", "FifoFeeder", "LiveReplay", "alsa_config", "fake_alsa_arrays", "replay_manifest_live", "to_int16_frames",
+           "write_alsa_config"]
 
 _F_SETPIPE_SZ = 1031  # fcntl.F_SETPIPE_SZ (Linux), absent from older Pythons' fcntl
 
@@ -113,10 +116,15 @@ class FifoFeeder:
     repeats the frames forever; otherwise silence follows them, so a capture stream stays
     stoppable. :meth:`pause` stops writing for a while (a device that stops delivering);
     :meth:`stop` ends the thread. ``frames_written`` counts frames handed to the pipe.
+
+    ``max_queued_s``: like a real device, drop a chunk (counted in ``frames_dropped``)
+    when more than this much audio is already waiting unread in the pipe (nobody is
+    capturing); None (default) queues everything, up to the pipe's size, so that a test
+    captures the recording from its first sample even if the stream opens late.
     """
 
     def __init__(self, fd: int, frames: np.ndarray, *, sample_rate_hz: int, chunk_frames: int = 480,
-                 loop: bool = False, speed: float = 1.0) -> None:
+                 loop: bool = False, speed: float = 1.0, max_queued_s: float | None = None) -> None:
         if frames.ndim != 2 or frames.dtype != np.int16:
             raise ValueError(f"frames must be int16 [shape=(n, n_channels)], got {frames.dtype} {frames.shape}")
         self.fd = fd
@@ -126,6 +134,10 @@ class FifoFeeder:
         self.loop = loop
         self.speed = float(speed)
         self.frames_written = 0
+        self.frames_dropped = 0
+        self._max_queued_bytes = (
+            None if max_queued_s is None else int(max_queued_s * self.rate) * frames.shape[1] * 2
+        )
         self._silence = np.zeros((self.chunk, frames.shape[1]), np.int16).tobytes()
         self._stop = threading.Event()
         self._resume_at = 0.0
@@ -167,16 +179,36 @@ class FifoFeeder:
                 pos = self.chunk - (n - pos)
             else:
                 data = self._silence
-            try:
-                os.write(self.fd, data)
-            except OSError:
-                return
-            self.frames_written += self.chunk
+            if self._max_queued_bytes is not None and _queued_bytes(self.fd) > self._max_queued_bytes:
+                self.frames_dropped += self.chunk
+            else:
+                try:
+                    os.write(self.fd, data)
+                except OSError:
+                    return
+                self.frames_written += self.chunk
             sent += 1
             due = t0 + sent * self.chunk / (self.rate * self.speed)
             delay = due - time.monotonic()
             if delay > 0:
                 self._stop.wait(delay)
+
+
+def _queued_bytes(fd: int) -> int:
+    buf = array.array("i", [0])
+    fcntl.ioctl(fd, termios.FIONREAD, buf, True)
+    return int(buf[0])
+
+
+def write_alsa_config(directory: str | os.PathLike[str], devices: Sequence[FakeArray]) -> Path:
+    """(Re)write the private asoundrc under ``directory`` for ``devices`` (FIFOs
+    ``directory/NAME.fifo``). Leaving a device out and calling
+    :func:`aim_mav.audio.devices.rescan` is how a test unplugs it."""
+    root = Path(directory)
+    (root / "alsa").mkdir(parents=True, exist_ok=True)
+    path = root / "alsa" / "asoundrc"
+    path.write_text(alsa_config(devices, [root / f"{d.name}.fifo" for d in devices]), encoding="utf-8")
+    return path
 
 
 @contextmanager
@@ -208,7 +240,7 @@ def fake_alsa_arrays(directory: str | os.PathLike[str], devices: Sequence[FakeAr
                 pass
             fds[d.name] = fd
             fifos.append(f)
-        (root / "alsa" / "asoundrc").write_text(alsa_config(devices, fifos), encoding="utf-8")
+        write_alsa_config(root, devices)
         old = os.environ.get("XDG_CONFIG_HOME")
         os.environ["XDG_CONFIG_HOME"] = str(root)
         try:

@@ -118,6 +118,7 @@ class CaptureStats:
     stalls: int
     reopens: int
     callbacks: int
+    input_latency_s: float = float("nan")  # PortAudio's estimate for the open stream
     last_error: str = ""
 
 
@@ -176,9 +177,16 @@ class _Stream:
                 pass
 
         t = threading.Thread(target=_do, name="aim-capture-close", daemon=True)
+        self._closer = t
         t.start()
         t.join(timeout_s)
         return not t.is_alive()
+
+    @property
+    def stuck(self) -> bool:
+        """True while a close is still waiting for the driver (its thread is in a read)."""
+        t = getattr(self, "_closer", None)
+        return t is not None and t.is_alive()
 
 
 class ArrayCapture:
@@ -416,8 +424,39 @@ class ArrayCapture:
             stalls=self._stalls,
             reopens=self._reopens,
             callbacks=self._callbacks_total + (s.callbacks if s else 0),
+            input_latency_s=float(s.stream.latency) if s else float("nan"),
             last_error=self._last_error,
         )
+
+    def suspend(self, why: str) -> bool:
+        """Close the stream now (bounded) and treat the array as stalled; :meth:`poll`
+        reopens it. Used around a PortAudio rescan. False if the close timed out."""
+        if self._closed or self._stream is None:
+            return True
+        now = time.monotonic()
+        s = self._stream
+        if self._stalled_since is None:
+            self._stalled_since = s.ring.last_arrival_s if s.ring.n_blocks else now
+            self._stalls += 1
+            self._pending.append(self._gap("stall", now, detail=f"array {self.array_id}: {why}"))
+        self._drop_stream()
+        self._next_retry_s = 0.0
+        return not s.stuck
+
+    def outage_s(self, now: float | None = None) -> float:
+        """How long the array has had no open stream (0 while it has one)."""
+        if self._stream is not None or self._stalled_since is None or self._closed:
+            return 0.0
+        return (time.monotonic() if now is None else now) - self._stalled_since
+
+    @property
+    def stuck_streams(self) -> int:
+        """Streams abandoned while their close waits on the driver (no rescan while > 0)."""
+        self._abandoned = [a for a in self._abandoned if a.stuck]
+        return len(self._abandoned)
+
+    def retry_now(self) -> None:
+        self._next_retry_s = 0.0
 
     # -- internals -----------------------------------------------------------------------
     def _take_window(self, s: _Stream, now: float) -> CaptureItem:
@@ -478,8 +517,8 @@ class ArrayCapture:
             return
         self._next_retry_s = now + self.retry_interval_s
         try:
-            self.device = resolve_device(self.placement.device if self.placement.device is not None else self.device.name,
-                                         geometry=self.placement.geometry.name, what=f"array {self.array_id}")
+            self.device = resolve_device(self.placement.device, geometry=self.placement.geometry.name,
+                                         what=f"array {self.array_id}")
             check_capture(self.device, channels=self.n_open, sample_rate_hz=self.sample_rate_hz, dtype=self.dtype,
                           what=f"array {self.array_id}")
             s = self._open()
@@ -526,7 +565,8 @@ class SiteCapture:
     any array (round robin over ready arrays, so one busy array cannot starve another).
     """
 
-    def __init__(self, site: Site | Sequence[ArrayPlacement], *, sample_rate_hz: int = 48000, **options: Any) -> None:
+    def __init__(self, site: Site | Sequence[ArrayPlacement], *, sample_rate_hz: int = 48000,
+                 rescan_after_s: float | None = 3.0, **options: Any) -> None:
         placements = tuple(site.arrays) if isinstance(site, Site) else tuple(site)
         if not placements:
             raise DeviceError("no arrays to capture")
@@ -543,6 +583,9 @@ class SiteCapture:
             seen[c.device.index] = c.array_id
         self._rr = 0
         self._closed = False
+        self.rescan_after_s = rescan_after_s
+        self._last_rescan_s = time.monotonic()
+        self.rescans = 0
 
     def start(self) -> SiteCapture:
         started = []
@@ -574,7 +617,38 @@ class SiteCapture:
                 return c
         raise KeyError(array_id)
 
+    def rescan(self, why: str = "device list rescanned") -> None:
+        """Re-enumerate PortAudio's devices (a re-plugged USB array may come back under
+        another card number) and reopen every array. All streams are closed first, so
+        every array reports a gap. DeviceError if a stream is stuck in its driver
+        (PortAudio's terminate would hang on it); try again later."""
+        from aim_mav.audio.devices import rescan as _rescan
+
+        self._last_rescan_s = time.monotonic()
+        for c in self.captures:
+            c.suspend(why)
+        stuck = [c.array_id for c in self.captures if c.stuck_streams]
+        if stuck:
+            raise DeviceError(f"cannot rescan devices: a stream of {', '.join(stuck)} is stuck in its driver")
+        _rescan()
+        self.rescans += 1
+        for c in self.captures:
+            c.retry_now()
+
+    def _maybe_rescan(self) -> None:
+        if self.rescan_after_s is None:
+            return
+        now = time.monotonic()
+        if now - self._last_rescan_s < self.rescan_after_s:
+            return
+        if any(c.outage_s(now) > self.rescan_after_s for c in self.captures):
+            try:
+                self.rescan("device missing: rescanning devices")
+            except DeviceError:
+                pass
+
     def poll(self) -> CaptureItem | None:
+        self._maybe_rescan()
         n = len(self.captures)
         for k in range(n):
             c = self.captures[(self._rr + k) % n]

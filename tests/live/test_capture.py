@@ -190,3 +190,44 @@ def test_two_arrays_on_one_host(fake_arrays, rng):
         for w in mine:
             np.testing.assert_array_equal(w.frame, expected(src, range(6), w.index * 2400, 2400))
     assert {s.array_id for s in stats} == {"a1", "a2"}
+
+
+def test_unplugged_device_is_found_again_after_a_rescan(fake_arrays, rng):
+    """Unplug = the device vanishes from PortAudio's enumeration (config rewritten without
+    it, then a rescan); the array reports a stall and retries; once the device is back the
+    site's automatic rescan finds it and windows flow again."""
+    import os
+    from pathlib import Path
+
+    from aim_mav.audio.alsa_fake import write_alsa_config
+    from tests.live.harness import DEVICES
+
+    root = Path(os.environ["XDG_CONFIG_HOME"])
+    src = make_signal(rng, 8, 4.0)
+    others = [d for d in DEVICES if d.name != "aimtest_seeed8mic"]
+    try:
+        with Feed(fake_arrays["aimtest_seeed8mic"], src, loop=True, max_queued_s=0.05):
+            site = SiteCapture([placement("aimtest_seeed8mic")], rescan_after_s=0.4, stall_timeout_s=0.15,
+                               retry_interval_s=0.1)
+            with site:
+                before, _ = collect(site, 0.3)
+                write_alsa_config(root, others)          # unplug
+                site.rescan("test: unplugged")
+                t_unplug = time.monotonic()
+                during, gaps = collect(site, 0.6)
+                cap = site.capture("a1")
+                assert "no input device named like 'aimtest_seeed8mic'" in cap.stats().last_error
+                assert not [w for w in during if w.captured_monotonic_s > t_unplug]
+                write_alsa_config(root, DEVICES)         # plug back in
+                t_back = time.monotonic()
+                after, gaps2 = collect(site, 3.0, until=lambda w, g: len(w) >= 5)
+                stats = cap.stats()
+    finally:
+        write_alsa_config(root, DEVICES)
+    assert len(before) >= 3
+    assert [g.reason for g in gaps][:1] == ["stall"]
+    assert "reopened" in [g.reason for g in gaps2]
+    assert len(after) >= 5 and after[0].after_gap
+    assert site.rescans >= 2 and stats.reopens >= 1
+    # back within the rescan interval + a retry + a few windows
+    assert after[0].captured_monotonic_s - t_back < 0.4 + 0.1 + 1.0
