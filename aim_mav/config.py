@@ -280,8 +280,9 @@ def resolve_named(ref: str, kind: str, *, relative_to: Path | None, source: str,
     if looks_like_path:
         p = Path(ref)
         candidates.append(p if p.is_absolute() or relative_to is None else relative_to / p)
-    else:
-        candidates.append(params_dir() / kind / f"{ref}.yaml")
+    # a name, possibly in a sub-folder of params/<kind> ("paper/square_10m_los")
+    stem = ref[: -len(Path(ref).suffix)] if ref.endswith((".yaml", ".yml")) else ref
+    candidates.append(params_dir() / kind / f"{stem}.yaml")
     for c in candidates:
         if c.is_file():
             return c

@@ -1,0 +1,70 @@
+"""Error metrics of a track against ground truth.
+
+The paper reports the *mean 3-D localisation error* (Sec. 6): for each estimate,
+``|p_est(t) - p_true(t)|`` with the truth interpolated at the estimate's time. Our
+estimates are stamped at emission time, so truth is taken at that same time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from aim_mav.formats import Truth
+from aim_mav.records import MOTIONS
+
+__all__ = ["ErrorStats", "position_errors_m", "error_stats", "motion_accuracy", "detection_scores"]
+
+
+@dataclass(frozen=True)
+class ErrorStats:
+    n: int
+    mean_m: float
+    median_m: float
+    p90_m: float
+    max_m: float
+
+    def row(self) -> str:
+        return f"{self.mean_m:.2f} m (median {self.median_m:.2f}, p90 {self.p90_m:.2f}, n={self.n})"
+
+
+def position_errors_m(t_s: np.ndarray, position_m: np.ndarray, truth: Truth) -> np.ndarray:
+    """3-D error per estimate [shape=(n,)], truth interpolated at ``t_s``."""
+    t = np.asarray(t_s, dtype=float)
+    if t.size == 0:
+        return np.zeros(0)
+    return np.linalg.norm(np.asarray(position_m, dtype=float) - truth.position_at(t), axis=1)
+
+
+def error_stats(errors_m: np.ndarray) -> ErrorStats:
+    e = np.asarray(errors_m, dtype=float)
+    e = e[np.isfinite(e)]
+    if e.size == 0:
+        nan = float("nan")
+        return ErrorStats(0, nan, nan, nan, nan)
+    return ErrorStats(int(e.size), float(e.mean()), float(np.median(e)), float(np.percentile(e, 90)), float(e.max()))
+
+
+def motion_accuracy(predicted: Sequence[str], true: Sequence[str], mask: np.ndarray | None = None) -> float:
+    """Fraction of frames whose motion class equals the truth (optionally on ``mask`` only)."""
+    p = np.asarray(predicted)
+    t = np.asarray(true)
+    if p.shape != t.shape:
+        raise ValueError(f"{p.shape=} must equal {t.shape=}")
+    bad = sorted(set(np.unique(p)) - set(MOTIONS))
+    if bad:
+        raise ValueError(f"unknown motion classes {bad}")
+    m = np.ones(p.shape, bool) if mask is None else np.asarray(mask, bool)
+    return float(np.mean(p[m] == t[m])) if m.any() else float("nan")
+
+
+def detection_scores(predicted: np.ndarray, true: np.ndarray) -> tuple[float, float]:
+    """(precision, recall) of a boolean detector (here: NLoS) against the truth."""
+    p = np.asarray(predicted, bool)
+    t = np.asarray(true, bool)
+    tp = float(np.sum(p & t))
+    precision = tp / float(p.sum()) if p.any() else float("nan")
+    recall = tp / float(t.sum()) if t.any() else float("nan")
+    return precision, recall

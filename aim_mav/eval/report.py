@@ -1,0 +1,116 @@
+"""The evaluation report: one markdown table (rows = the paper's figures) and CDF plots."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from aim_mav.eval.suite import ExperimentResult
+
+__all__ = ["write_report", "report_table", "plot_cdfs"]
+
+
+def _cell(res: ExperimentResult, mode: str) -> str:
+    s = res.modes.get(mode)
+    if s is None or s.n == 0:
+        return "n/a"
+    return f"{s.mean_m:.2f}"
+
+
+def _verdict(res: ExperimentResult) -> str:
+    bar = res.experiment.target_m
+    s = res.modes.get("aim")
+    if bar is None or s is None or s.n == 0:
+        return ""
+    return f"≤ {bar:.1f}: {'met' if s.mean_m <= bar else 'NOT met'}"
+
+
+def report_table(results: Sequence[ExperimentResult]) -> str:
+    """Markdown table of mean 3-D errors (m): the paper, paper mode, default mode, triangulation."""
+    lines = [
+        "| figure | experiment | paper (m) | paper mode (m) | default mode (m) | triangulation (m) | bar | paper's baselines |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        e = r.experiment
+        paper = f"{e.paper_m:.2f}" if e.paper_m is not None else "–"
+        lines.append(
+            f"| {e.figure} | {e.label} | {paper} | {_cell(r, 'paper')} | {_cell(r, 'aim')} | "
+            f"{_cell(r, 'triangulation')} | {_verdict(r)} | {e.paper_note} |"
+        )
+    return "\n".join(lines)
+
+
+def _detection_table(results: Sequence[ExperimentResult]) -> str:
+    lines = ["| experiment | motion class correct (LoS frames) | NLoS precision | NLoS recall | real-time factor |",
+             "|---|---|---|---|---|"]
+    f = lambda v, pct=False: "n/a" if not np.isfinite(v) else (f"{100 * v:.0f} %" if pct else f"{v:.2f}")  # noqa: E731
+    seen = set()
+    for r in results:
+        if r.experiment.scenario in seen or r.experiment.ablation:
+            continue
+        seen.add(r.experiment.scenario)
+        lines.append(f"| {r.experiment.label} | {f(r.motion_accuracy_los, True)} | {f(r.nlos_precision)} | "
+                     f"{f(r.nlos_recall)} | {f(r.rtf)}× |")
+    return "\n".join(lines)
+
+
+def plot_cdfs(results: Sequence[ExperimentResult], path: str | os.PathLike[str]) -> None:
+    """Error CDF per experiment (default mode solid, paper mode dashed, triangulation dotted)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in results if r.errors_m]
+    n = len(rows)
+    cols = min(4, max(n, 1))
+    nr = int(np.ceil(n / cols)) if n else 1
+    fig, axes = plt.subplots(nr, cols, figsize=(4 * cols, 3 * nr), squeeze=False)
+    style = {"aim": ("-", "default"), "paper": ("--", "paper mode"), "triangulation": (":", "triangulation")}
+    for ax, r in zip(axes.ravel(), rows):
+        for mode, err in r.errors_m.items():
+            if err.size == 0:
+                continue
+            e = np.sort(err)
+            ls, label = style.get(mode, ("-", mode))
+            ax.plot(e, np.arange(1, e.size + 1) / e.size, ls, label=label)
+        ax.set_title(f"{r.experiment.figure}: {r.experiment.label}", fontsize=8)
+        ax.set_xlabel("3-D error (m)", fontsize=8)
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_report(results: Sequence[ExperimentResult], out_dir: str | os.PathLike[str], *, seed: int,
+                 offset_m: Sequence[float], title: str = "aim-mav evaluation") -> Path:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plot_cdfs(results, out / "cdf.png")
+    notes = []
+    for r in results:
+        for n in r.notes:
+            notes.append(f"- {r.experiment.figure} {r.experiment.label}: {n}")
+    text = "\n\n".join([
+        f"# {title}",
+        f"Simulated recordings rendered with seed {seed} and trajectories shifted by {list(offset_m)} m "
+        "(the tracker's defaults were tuned on seed 0 without the shift). Mean 3-D error over every "
+        "estimate of the flight (or of the warehouse region), truth taken at the estimate's emission time.",
+        "## Mean 3-D error",
+        report_table(results),
+        "## Motion classes, NLoS detection, speed",
+        _detection_table(results),
+        "![error CDFs](cdf.png)",
+        "## Notes from the tracker",
+        "\n".join(dict.fromkeys(notes)) or "none",
+    ])
+    (out / "report.md").write_text(text + "\n", encoding="utf-8")
+    return out / "report.md"

@@ -1,0 +1,44 @@
+"""Evaluation: metrics on synthesized truth, the suite's table on the smoke suite."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aim_mav.cli import main
+from aim_mav.eval.metrics import detection_scores, error_stats, motion_accuracy, position_errors_m
+from aim_mav.eval.suite import PAPER_SUITE
+from aim_mav.formats import Truth
+from aim_mav.sim import load_scenario
+
+
+def test_position_error_interpolates_truth_at_estimate_time() -> None:
+    truth = Truth(np.array([0.0, 1.0]), np.array([[0.0, 0, 0], [1.0, 0, 0]]), np.zeros(2), ("hover", "hover"))
+    err = position_errors_m(np.array([0.5]), np.array([[0.5, 3.0, 4.0]]), truth)
+    assert abs(err[0] - 5.0) < 1e-12
+    s = error_stats(np.array([1.0, 2.0, 3.0, np.nan]))
+    assert s.n == 3 and abs(s.mean_m - 2.0) < 1e-12 and abs(s.median_m - 2.0) < 1e-12
+
+
+def test_motion_accuracy_and_detection_scores() -> None:
+    assert motion_accuracy(["hover", "yaw", "yaw"], ["hover", "yaw", "hover"]) == pytest.approx(2 / 3)
+    assert motion_accuracy(["hover", "yaw"], ["hover", "hover"], np.array([True, False])) == 1.0
+    p, r = detection_scores(np.array([1, 1, 0, 0], bool), np.array([1, 0, 1, 0], bool))
+    assert p == 0.5 and r == 0.5
+    with pytest.raises(ValueError, match="unknown motion"):
+        motion_accuracy(["loop"], ["hover"])
+
+
+def test_every_paper_experiment_names_a_scenario_that_loads() -> None:
+    for scenario in sorted({e.scenario for e in PAPER_SUITE}):
+        assert load_scenario(scenario).drone.name == "dji_mini2"
+
+
+def test_evaluate_smoke_writes_report(tmp_path, capsys) -> None:
+    assert main(["evaluate", "--suite", "smoke", "-o", str(tmp_path), "--workers", "1"]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "| figure | experiment | paper (m) | paper mode (m) | default mode (m) |" in report
+    row = next(line for line in report.splitlines() if line.startswith("| demo |"))
+    cells = [c.strip() for c in row.split("|")]
+    assert float(cells[4]) > 0 and float(cells[5]) > 0   # both modes produced errors
+    assert (tmp_path / "cdf.png").stat().st_size > 1000
