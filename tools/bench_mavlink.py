@@ -9,7 +9,11 @@ loopback + wake-up), measured with ``time.perf_counter_ns``. The bridge runs on 
 clock stepped 33 ms per estimate so that its rate control (>= 25 ms spacing) passes every
 estimate without sleeping. Medians, because the machine is shared (2 cores).
 
-    python tools/bench_mavlink.py [--n 2000]
+    python tools/bench_mavlink.py [--n 2000] [--recovery 5]
+
+``--recovery N`` also measures, N times each, how long after a mock autopilot reboots (UDP
+and TCP) or comes back from a 2 s absence (peer timeout 0.5 s) its first accepted position
+arrives, with estimates published at 30 Hz of wall time.
 """
 
 from __future__ import annotations
@@ -74,9 +78,53 @@ def bench(flavor: str, *, n: int, tlog: str | None, signing: bool, adsb: bool) -
     return np.array(lat)
 
 
+def recovery(kind: str, event: str) -> float:
+    import threading
+
+    from aim_mav.mavlink.clock import MonotonicClock
+    from aim_mav.mavlink.mock import MockAutopilot
+
+    origin = GeodeticOrigin(47.4, 8.5, 488.0)
+    with MockAutopilot(f"{kind}:127.0.0.1:0", flavor="ardupilot") as ap:
+        with Bridge([ap.connect_url], flavor="ardupilot", origin=origin, clock=MonotonicClock(),
+                    peer_timeout_s=0.5) as br:
+            if not br.wait_ready(3.0):
+                raise SystemExit("bridge did not become ready")
+            stop = threading.Event()
+
+            def pub() -> None:
+                i = 0
+                while not stop.is_set():
+                    br.publish(_estimate(i))
+                    i += 1
+                    time.sleep(1 / 30)
+
+            t = threading.Thread(target=pub, daemon=True)
+            t.start()
+            time.sleep(0.5)
+            if event == "reboot":
+                ap.reboot()
+            else:
+                ap.pause()
+                time.sleep(2.0)
+                ap.resume()
+            t0 = time.monotonic()
+            dt = float("inf")
+            while time.monotonic() - t0 < 5.0:
+                later = [p for p in ap.report().positions if p.received_mono_s > t0]
+                if later:
+                    dt = later[0].received_mono_s - t0
+                    break
+                time.sleep(0.005)
+            stop.set()
+            t.join(1.0)
+    return dt
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--recovery", type=int, default=0, metavar="N", help="also measure recovery N times per case")
     args = ap.parse_args()
     import tempfile
 
@@ -95,6 +143,16 @@ def main() -> None:
               f"{np.percentile(lat, 99):8.3f} {lat.max():8.3f}")
     worst = max(float(np.median(x[2])) for x in rows)
     print(f"worst median {worst:.3f} ms: {'PASS' if worst <= 1.0 else 'FAIL'} (issue 5: <= 1 ms)")
+    if args.recovery:
+        print(f"\nfirst accepted position after the autopilot is back, n={args.recovery} per row")
+        print(f"{'link':8} {'event':22} {'median s':>9} {'max s':>7}")
+        worst_s = 0.0
+        for kind in ("udpin", "tcpin"):
+            for event in ("reboot", "gone 2 s, back"):
+                xs = np.array([recovery(kind, event) for _ in range(args.recovery)])
+                worst_s = max(worst_s, float(xs.max()))
+                print(f"{kind[:3]:8} {event:22} {np.median(xs):9.3f} {xs.max():7.3f}")
+        print(f"worst {worst_s:.3f} s: {'PASS' if worst_s <= 2.0 else 'FAIL'} (issue 5: reconnect within 2 s)")
 
 
 if __name__ == "__main__":

@@ -251,3 +251,23 @@ def test_unannounced_jump_bumps_reset_counter(origin, estimates):
     assert [x.reset_counter for x in out[28:32]] == [0, 0, 1, 1]
     assert any("reset_counter bumped" in x for x in ev)
     assert r.n_rejected == 0 and r.n_accepted == 60
+
+
+def test_mavlink_stage_imports_no_other_stage():
+    """DESIGN.md data flow: mavlink/ never imports audio/, frontend/ or sim/ (it sees estimates only)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2] / "aim_mav" / "mavlink"
+    bad = []
+    for f in root.glob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            for n in names:
+                if n.split(".")[:2] in (["aim_mav", "audio"], ["aim_mav", "frontend"], ["aim_mav", "sim"],
+                                        ["aim_mav", "tracking"]) or n.startswith("pymavlink.mavutil") or n == "serial":
+                    bad.append(f"{f.name}: {n}")
+            if isinstance(node, ast.ImportFrom) and node.module == "pymavlink" and any(a.name == "mavutil" for a in node.names):
+                bad.append(f"{f.name}: pymavlink.mavutil")
+    assert not bad

@@ -2,8 +2,8 @@
 signing. The bridge keeps running, reconnects within 2 s, never sends a stale pose, and the
 tlog holds every frame sent and received.
 
-"Peer gone for 10 s" is compressed: the bridge's peer timeout is 0.5 s (default 3 s) and the
-mock stays away 1.5 s, three timeouts, which exercises the same code path as 10 s would.
+"Peer gone for 10 s": over UDP really 10 s with the default 3 s peer timeout; over TCP
+compressed (peer timeout 0.5 s, away 1.5 s: three timeouts, the same code path).
 """
 
 from __future__ import annotations
@@ -89,10 +89,11 @@ def _assert_tlog_complete(path, bridge: Bridge, *, by_type: bool = True) -> None
         assert ours == Counter(st.sent)
 
 
-@pytest.mark.parametrize("kind", ["udpin", "tcpin"])
-def test_peer_gone_and_back(kind, origin, estimates, tmp_path):
+@pytest.mark.parametrize("kind,gone_s,timeout_s", [("udpin", 10.0, 3.0), ("tcpin", 1.5, 0.5)])
+def test_peer_gone_and_back(kind, gone_s, timeout_s, origin, estimates, tmp_path):
+    """UDP: really 10 s away with the default 3 s peer timeout; TCP: compressed (1.5 s, 0.5 s)."""
     with MockAutopilot(f"{kind}:127.0.0.1:0", flavor="ardupilot") as ap:
-        br = Bridge([ap.connect_url], flavor="ardupilot", origin=origin, peer_timeout_s=0.5,
+        br = Bridge([ap.connect_url], flavor="ardupilot", origin=origin, peer_timeout_s=timeout_s,
                     tlog=tmp_path / "t.tlog").start()
         try:
             assert br.wait_ready(3.0)
@@ -100,7 +101,7 @@ def test_peer_gone_and_back(kind, origin, estimates, tmp_path):
                 time.sleep(0.5)
                 ap.pause()
                 t_gone = time.monotonic()
-                time.sleep(1.5)
+                time.sleep(gone_s)
                 st = br.status().outputs[0]
                 assert not st.peer_alive and st.link_losses == 1
                 assert pub.results["not ready"] > 0          # stopped sending while away

@@ -82,3 +82,20 @@ def test_replay_errors(recording, tmp_path, capsys):
     (recording.parent / "truth.csv").unlink()
     with pytest.raises(ConfigError, match="no truth.csv beside the manifest"):
         next(estimates_for_recording(recording))
+
+
+def test_replay_realtime_paces_the_stream(recording, tmp_path, rng, truth):
+    import time
+
+    track = tmp_path / "short.csv"
+    write_track(track, estimates_from_truth(truth, rng, t_end_s=1.0))
+    with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot") as ap:
+        t0 = time.monotonic()
+        assert main(["replay", str(recording), "--mavlink", ap.connect_url, "--track", str(track), "--realtime",
+                     "--wait-s", "3"]) == 0
+        wall = time.monotonic() - t0
+        time.sleep(0.2)
+        r = ap.report()
+    assert wall >= 0.95                      # 30 estimates at recording pace
+    assert r.n_accepted == 60 and r.n_rejected == 0
+    assert 25.0 < r.rates_hz["VISION_POSITION_ESTIMATE"] < 35.0
