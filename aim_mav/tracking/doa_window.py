@@ -13,8 +13,9 @@ axis divided by its expected noise (planar array: ``sigma_xy`` across azimuth,
 * ``resid_ratio``: rms of the residual about the trend in units of the expected noise --
   ~1 for a clean LoS DoA, moving or not (a moving LoS DoA is smooth), large when erratic
   (NLoS, paper Sec. 5.2 / Fig. 10);
-* ``spread_rad``: rms angle of the cleaned samples about the window mean (the paper's
-  "variance of the smoothed azimuth", used in its mode);
+* ``spread_rad``: rms angle of the cleaned samples about the window mean;
+  ``spread_az_rad`` the same across azimuth only (the paper's "variance of the smoothed
+  azimuth", used in its mode);
 * ``outlier_frac``: share of samples the IQR rule removed.
 """
 
@@ -37,6 +38,7 @@ class DoaWindowStats:
     chi2_rate: float
     resid_ratio: float
     spread_rad: float
+    spread_az_rad: float
     outlier_frac: float
     mean_quality: float
     mean_sharpness: float
@@ -114,6 +116,7 @@ class DoaHistory:
         se = noise / np.sqrt(stt) if stt > 0 else np.full(2, np.inf)
         chi2 = float(((slope / se) ** 2).sum())
         spread = float(np.sqrt(((x - xm) ** 2).sum(1).mean()))
+        spread_az = float(np.sqrt(((x[:, 0] - xm[0]) ** 2).mean()))
         # IQR-smoothed direction at the end of the window: mean of the last few inliers
         tail = max(3, min(7, nk))
         az_s = circular_mean(az[keep][-tail:])
@@ -128,6 +131,7 @@ class DoaHistory:
             chi2_rate=chi2,
             resid_ratio=resid_ratio,
             spread_rad=spread,
+            spread_az_rad=spread_az,
             outlier_frac=float(1.0 - keep.mean()),
             mean_quality=float(self.q[idx].mean()),
             mean_sharpness=float(sh.mean()) if sh.size else float("nan"),

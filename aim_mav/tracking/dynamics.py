@@ -84,7 +84,7 @@ class ThrustCalibration:
         if not np.isfinite(s_hz2) or s_hz2 <= 0:
             return
         # Reject a hover window far from the current value (a misclassified climb).
-        if self._n >= self.min_windows and abs(s_hz2 / self.s_hover_hz2 - 1.0) > 0.05:
+        if self._n >= self.min_windows and abs(s_hz2 / self.s_hover_hz2 - 1.0) > 0.02:
             return
         self._buf[self._i] = s_hz2
         self._i = (self._i + 1) % self._buf.size
@@ -101,7 +101,8 @@ class ThrustCalibration:
     @property
     def s_hover_hz2(self) -> float:
         if self._n >= self.min_windows:
-            return float(self._buf[: self._n].mean())
+            # median: robust to the end of a climb or the start of a leg judged "hover"
+            return float(np.median(self._buf[: self._n]))
         return self.prior_s_hz2
 
     @property

@@ -69,11 +69,14 @@ def height_horizontal(
     *,
     sigma_xy: float,
     distance_var_m2: float = 0.0,
+    min_snr: float = 3.0,
 ) -> HeightEstimate:
     """Eq. 5 in vector form: h = distance / |q_xy(u2) - q_xy(u1)|, with its variance.
 
     ``distance_m`` is ``v_h tau + a_h tau^2 / 2`` (parallel to the array plane) and
     ``distance_var_m2`` its variance. ``var(h) = (sigma_d / |dq|)^2 + (h / |dq|)^2 var(|dq|)``.
+    Invalid (nan, inf) unless ``|dq|`` exceeds ``min_snr`` times its own noise: a DoA that
+    barely moved gives a |dq| that is mostly noise, biased upwards, hence an h biased low.
     """
     q1, q2 = q_from_unit(u1), q_from_unit(u2)
     if not (np.isfinite(q1).all() and np.isfinite(q2).all()) or not np.isfinite(distance_m) or distance_m <= 0:
@@ -84,6 +87,8 @@ def height_horizontal(
         return _BAD
     dhat = dq / n
     var_n = float(dhat @ (q_covariance(u1, sigma_xy) + q_covariance(u2, sigma_xy)) @ dhat)
+    if n < min_snr * np.sqrt(var_n):
+        return _BAD   # the DoA did not move significantly: |dq| is mostly noise (and biased up)
     h = distance_m / n
     var = distance_var_m2 / n**2 + (h / n) ** 2 * var_n
     return HeightEstimate(h, var)
@@ -96,12 +101,14 @@ def height_vertical(
     *,
     sigma_xy: float,
     dz_var_m2: float = 0.0,
+    min_snr: float = 3.0,
 ) -> HeightEstimate:
     """Eq. 6: h_t = dz |q_xy(t+tau)| / (|q_xy(t)| - |q_xy(t+tau)|), with its variance.
 
     ``u1`` at t, ``u2`` at t + tau, ``dz_m`` the climb along the array normal between
     them (negative when descending). With a = |q_xy(t)|, b = |q_xy(t+tau)|:
-    dh/da = -dz b / (a-b)^2, dh/db = dz a / (a-b)^2, dh/ddz = b / (a-b).
+    dh/da = -dz b / (a-b)^2, dh/db = dz a / (a-b)^2, dh/ddz = b / (a-b). Invalid unless
+    ``|a - b|`` exceeds ``min_snr`` times its noise.
     """
     q1, q2 = q_from_unit(u1), q_from_unit(u2)
     if not (np.isfinite(q1).all() and np.isfinite(q2).all()) or not np.isfinite(dz_m):
@@ -115,6 +122,8 @@ def height_vertical(
     # radial variance of |q_xy|: project cov(q_xy) on the radial direction
     va = float((q1[:2] / a) @ q_covariance(u1, sigma_xy) @ (q1[:2] / a))
     vb = float((q2[:2] / b) @ q_covariance(u2, sigma_xy) @ (q2[:2] / b))
+    if abs(den) < min_snr * np.sqrt(va + vb):
+        return _BAD   # |q_xy| did not change significantly
     dha = -dz_m * b / den**2
     dhb = dz_m * a / den**2
     dhz = b / den

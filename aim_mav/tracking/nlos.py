@@ -9,8 +9,8 @@ noise. Supporting evidence lowers the threshold: a low mean GCC/DoA quality, or 
 drop of several dB below the array's recent LoS level (an obstacle shadows the direct path;
 Maekawa's diffraction loss is ~5-20 dB).
 
-``mode="paper"`` uses the paper's statistic (``spread_rad``: rms of the cleaned DoA about the
-window mean) against ``paper_spread_rad``.
+``mode="paper"`` uses the paper's statistic (``spread_az_rad``: rms of the cleaned azimuth
+about the window mean, as an angle) against ``paper_spread_rad``.
 
 Hysteresis: ``enter_windows`` consecutive NLoS windows to enter, ``leave_windows``
 consecutive LoS windows to leave.
@@ -57,7 +57,7 @@ class NlosDetector:
         """Does this window, alone, look NLoS?"""
         c = self.config
         if self.mode == "paper":
-            return st.spread_rad > c.paper_spread_rad
+            return st.spread_az_rad > c.paper_spread_rad
         support = st.mean_quality < c.low_quality
         if np.isfinite(self.los_level_db) and np.isfinite(st.median_level_db):
             support |= st.median_level_db < self.los_level_db - c.level_drop_db

@@ -256,6 +256,7 @@ class Tracker:
         self._lost = False
         self._s_recent: deque[float] = deque(maxlen=5)
         self._gamma = 0.0
+        self._single_run = 0
 
     # ================================================================== public
     def update(self, t_s: float, observations: Sequence[Observation]) -> Estimate | None:
@@ -327,10 +328,15 @@ class Tracker:
         else:
             self._vz_rel += a_z * dt
         self._z_rel += self._vz_rel * dt
-        if motion == "horizontal":
+        # eq. 3 integrated whenever the rotors split (the tilt is measured whatever the class;
+        # the DoA of a leg that has just started has not moved yet); reset in hover
+        if heard and n_peaks >= 2:
+            self._single_run = 0
             self.speed.step(gamma, dt)
-        else:
-            self.speed.reset()
+        elif heard:
+            self._single_run += 1
+            if self._single_run >= 5 and motion in ("hover", "vertical"):
+                self.speed.reset()
         if motion == "yaw" and heard:
             split = (best.bpf.peaks_hz[-1] - best.bpf.peaks_hz[0]) if n_peaks >= 2 else 0.0
             self.yaw.step(yaw_accel_rad_s2(best.bpf, self.drone, self.calib.thrust_constant), split, dt)
@@ -709,8 +715,11 @@ class Tracker:
         los_obs = [(st, ob, u, sm) for st, ob, u, sm, nlos in per if u is not None and not nlos]
         swapped = pf.step(t_e, motion=motion, heard=heard, a_z_m_s2=a_z if motion == "vertical" else 0.0,
                           speed_m_s=self.speed.speed_m_s, accel_m_s2=self.speed.accel_m_s2,
-                          yaw_abs_rad=self.yaw.angle_rad, los=[(st.pose, u, self._sigma_xy(ob.doa.quality))
-                                                               for st, ob, u, sm in los_obs], c_m_s=self.c, t_h=t_h)
+                          yaw_abs_rad=self.yaw.angle_rad,
+                          # the paper smooths the DoA with the IQR rule in a sliding window (Sec. 5.2)
+                          los=[(st.pose, sm.smoothed_unit if sm is not None else u,
+                                self._sigma_xy(ob.doa.quality) / (math.sqrt(3.0) if sm is not None else 1.0))
+                               for st, ob, u, sm in los_obs], c_m_s=self.c, t_h=t_h)
         if motion != "yaw":
             self.yaw.reset()
         if swapped:

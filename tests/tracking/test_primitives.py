@@ -107,11 +107,16 @@ def test_height_eq6_exact_and_variance(rng):
         n1 = u1.copy(); n1[:2] += rng.normal(0, sig, 2); n1[2] = np.sqrt(1 - (n1[:2] ** 2).sum())
         n2 = u2.copy(); n2[:2] += rng.normal(0, sig, 2); n2[2] = np.sqrt(1 - (n2[:2] ** 2).sum())
         samples.append(height_vertical(n1, n2, 0.8, sigma_xy=sig).h_m)
-    emp = np.std(samples)
+    samples = np.array(samples)
+    assert np.isfinite(samples).mean() > 0.9      # a few draws fall below the 3-sigma motion guard
+    emp = np.nanstd(samples)
     assert 0.6 * est.sigma_m < emp < 1.6 * est.sigma_m
     # ill-conditioned: overhead drone / barely moving DoA -> huge variance
     far = height_vertical(_u([30.0, 0, 1.0]), _u([30.0, 0, 1.05]), 0.05, sigma_xy=sig)
-    assert far.sigma_m > 10 * est.sigma_m
+    assert not far.valid or far.sigma_m > 10 * est.sigma_m
+    # barely moving DoA (below the 3-sigma guard): refused rather than biased
+    tiny = height_vertical(_u([3.0, 2.0, 1.2]), _u([3.0, 2.0, 1.21]), 0.01, sigma_xy=sig)
+    assert not tiny.valid
     assert not height_vertical(_u([0, 0, 1.0]), _u([0, 0, 2.0]), 1.0, sigma_xy=sig).valid
 
 

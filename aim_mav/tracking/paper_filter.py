@@ -1,0 +1,228 @@
+"""The paper's filter (Algorithm 1), for ``mode="paper"`` and the ablation of Fig. 17.
+
+State ``A = [x, y, z]`` (site frame), a linear Kalman filter
+(:class:`filterpy.kalman.KalmanFilter`, F = H = I). Our reading of Algorithm 1, line by line:
+
+1. ``A_0`` from the first fix (the tracker's acquisition: take-off aid, triangulation, eq. 6).
+3. Predict: ``A^- = A + u`` with the dead-reckoned displacement of the dynamics as the
+   control input (horizontal: speed from eq. 3 integrated along the current heading
+   hypothesis; vertical: v_z from eq. 4 integrated), ``Q = q dt I``.
+4. Motion from Table 1 (pure Table 1 with hysteresis in this mode; no thrust hint).
+5. Coordinates from the dynamics: ``S_t = c + R (h_t q_t)`` per LoS array, h_t from eq. 5
+   (horizontal: distance flown over tau from the acoustic speed), eq. 6 (vertical: climb
+   over tau from the acoustic a_z) or the current estimate (hover, yaw), with the
+   variance of :mod:`~aim_mav.tracking.height`; several LoS arrays are combined in
+   information form.
+6-7. NLoS when the variance of the smoothed azimuth exceeds the threshold
+   (``NlosDetector(mode="paper")``): the DoA is discarded. Fusing the dead-reckoned
+   coordinate with a prediction made of the same dead reckoning would only shrink P without
+   information, so in NLoS the update is skipped and the prediction is the output.
+8-10. Yaw: the yaw angle magnitude from eq. 1 (:class:`~aim_mav.tracking.dynamics.YawIntegrator`)
+   has an unknown sign, so at the end of a yaw every heading hypothesis h is replaced by
+   h + dpsi and h - dpsi (at most ``max_hypotheses``), each with its own filter, tracked on.
+13-15. When a LoS coordinate arrives and the hypotheses have drifted apart, the one that
+   explains it best (Mahalanobis distance) wins; if it is not the one reported so far,
+   the output jumps (the tracker increments ``reset_counter``). In LoS horizontal flight
+   the heading is re-measured from the track itself.
+16-17. Fuse and output.
+
+The heading is the direction of horizontal travel; the paper's drone flies forward, so a
+yaw turns the travel direction by the yaw angle. Velocity output: the dead-reckoned one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from aim_mav.config import DroneProfile
+from aim_mav.tracking.geometry import ArrayPose
+from aim_mav.tracking.height import height_horizontal, height_vertical, q_covariance
+
+__all__ = ["PaperFilter"]
+
+
+@dataclass
+class _Hyp:
+    kf: KalmanFilter
+    heading_rad: float | None
+
+
+def _kf(p: np.ndarray, cov: np.ndarray) -> KalmanFilter:
+    kf = KalmanFilter(dim_x=3, dim_z=3)
+    kf.x = np.asarray(p, dtype=float).reshape(3, 1)
+    kf.P = np.asarray(cov, dtype=float).copy()
+    kf.F = np.eye(3)
+    kf.H = np.eye(3)
+    kf.B = np.eye(3)
+    return kf
+
+
+class PaperFilter:
+    """Algorithm 1 (see the module docstring)."""
+
+    def __init__(self, p0: np.ndarray, cov0: np.ndarray, t_s: float, drone: DroneProfile, cfg, *,
+                 tau_s: float = 0.5, max_hypotheses: int = 8) -> None:
+        self.hyps = [_Hyp(_kf(p0, cov0), None)]
+        self.best = 0
+        self.t_s = float(t_s)
+        self.drone = drone
+        self.cfg = cfg
+        self.tau_s = tau_s
+        self.max_hyp = max_hypotheses
+        self.vz = 0.0
+        self.z_dyn = 0.0        # integrated climb (for eq. 6)
+        self.s_dyn = 0.0        # integrated horizontal path length (for eq. 5)
+        self._hist: dict[str, deque] = {}
+        self._track: deque = deque(maxlen=40)
+        self._prev_motion = "hover"
+        self._velocity = np.zeros(3)
+
+    # ------------------------------------------------------------------ output
+    @property
+    def position(self) -> np.ndarray:
+        return self.hyps[self.best].kf.x[:, 0]
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.hyps[self.best].kf.P
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self._velocity
+
+    # ------------------------------------------------------------------ step
+    def step(self, t_e: float, *, motion: str, heard: bool, a_z_m_s2: float, speed_m_s: float, accel_m_s2: float,
+             yaw_abs_rad: float, los: list[tuple[ArrayPose, np.ndarray, float]], c_m_s: float, t_h: float) -> bool:
+        dt = max(float(t_e) - self.t_s, 0.0)
+        self.t_s = float(t_e)
+        # --- end of a yaw: branch the heading hypotheses (lines 8-10)
+        if self._prev_motion == "yaw" and motion != "yaw" and yaw_abs_rad > math.radians(10.0):
+            new = []
+            for h in self.hyps:
+                if h.heading_rad is None:
+                    new.append(h)
+                    continue
+                for sgn in (1.0, -1.0):
+                    kf = _kf(h.kf.x[:, 0], h.kf.P)
+                    new.append(_Hyp(kf, h.heading_rad + sgn * yaw_abs_rad))
+            keep = new[: self.max_hyp]
+            best_pos = self.position.copy()
+            self.hyps = keep
+            self.best = int(np.argmin([np.linalg.norm(h.kf.x[:, 0] - best_pos) for h in keep]))
+        self._prev_motion = motion
+        # --- dead reckoning (line 3)
+        if motion == "vertical":
+            self.vz += a_z_m_s2 * dt
+        else:
+            self.vz = 0.0
+        self.z_dyn += self.vz * dt
+        sp = speed_m_s if motion == "horizontal" else 0.0
+        self.s_dyn += sp * dt
+        q = {"hover": 0.02, "yaw": 0.02, "vertical": 0.1, "horizontal": 0.5}[motion] * max(dt, 1e-3)
+        for h in self.hyps:
+            u = np.zeros((3, 1))
+            if motion == "horizontal" and h.heading_rad is not None:
+                u[:2, 0] = sp * dt * np.array([math.cos(h.heading_rad), math.sin(h.heading_rad)])
+            u[2, 0] = self.vz * dt
+            h.kf.predict(u=u, Q=np.eye(3) * q)
+        hd = self.hyps[self.best].heading_rad
+        self._velocity = np.array([sp * math.cos(hd) if hd is not None else 0.0,
+                                   sp * math.sin(hd) if hd is not None else 0.0, self.vz])
+        # --- coordinates from the dynamics in LoS (lines 5, 13-14)
+        swapped = False
+        meas = self._coordinates(t_h, motion, los)
+        for pose, u, _s in los:
+            self._hist.setdefault(pose.id, deque(maxlen=64)).append((t_h, u, self.z_dyn, self.s_dyn))
+        if meas is not None:
+            z, rr = meas
+            if len(self.hyps) > 1:
+                spread = max(np.linalg.norm(h.kf.x[:, 0] - self.position) for h in self.hyps)
+                if spread > 0.5 or motion == "horizontal":
+                    d2 = [float((z - h.kf.x[:, 0]) @ np.linalg.solve(h.kf.P + rr, z - h.kf.x[:, 0])) for h in self.hyps]
+                    k = int(np.argmin(d2))
+                    swapped = k != self.best
+                    self.hyps = [self.hyps[k]]
+                    self.best = 0
+            for h in self.hyps:
+                h.kf.update(z.reshape(3, 1), R=rr)
+        # --- heading from the LoS track in horizontal flight
+        self._track.append((t_e, self.position.copy(), motion, meas is not None))
+        if motion == "horizontal" and meas is not None and len(self._track) >= 10:
+            t0, p0, m0, l0 = self._track[-10]
+            d = self.position - p0
+            if m0 == "horizontal" and l0 and math.hypot(d[0], d[1]) > 0.3:
+                hd = math.atan2(d[1], d[0])
+                for h in self.hyps:
+                    h.heading_rad = hd
+        return swapped
+
+    def _coordinates(self, t_h: float, motion: str, los) -> tuple[np.ndarray, np.ndarray] | None:
+        """S_t and its covariance from the LoS arrays (information-form combination)."""
+        if not los:
+            return None
+        info = np.zeros((3, 3))
+        vec = np.zeros(3)
+        p_now = self.position
+        for pose, u, sxy in los:
+            if u[2] < 0.02:
+                continue
+            qv = u / u[2]
+            h_state = float(pose.normal_site @ (p_now - pose.centre_m))
+            var_state = float(pose.normal_site @ self.P @ pose.normal_site)
+            h_est = None
+            past = self._past(pose.id, t_h - self.tau_s)
+            if past is not None:
+                t1, u1, z1, s1 = past
+                if motion == "vertical":
+                    he = height_vertical(u1, u, self.z_dyn - z1, sigma_xy=sxy, dz_var_m2=(0.05 * abs(self.z_dyn - z1)) ** 2)
+                    if he.valid:
+                        h_est = (he.h_m + (self.z_dyn - z1), he.var_m2)
+                elif motion == "horizontal":
+                    dist = self.s_dyn - s1
+                    he = height_horizontal(u1, u, dist, sigma_xy=sxy, distance_var_m2=(0.2 * dist) ** 2 + 0.01)
+                    if he.valid:
+                        h_est = (he.h_m, he.var_m2)
+            if h_est is None or not np.isfinite(h_est[1]):
+                h, var_h = h_state, max(var_state, 0.01)
+            else:
+                # eq. 5/6 are noisy per window: weigh them against the current height
+                w1, w2 = 1.0 / max(h_est[1], 1e-4), 1.0 / max(var_state, 1e-4)
+                h = (w1 * h_est[0] + w2 * h_state) / (w1 + w2)
+                var_h = max(1.0 / (w1 + w2), var_state * 0.5, 1e-3)
+            if not (np.isfinite(h) and h > 0.05):
+                continue
+            s = pose.centre_m + pose.rotation @ (h * qv)
+            q_site = pose.rotation @ qv
+            # S = c + R h q(u): DoA noise enters through q_xy (cov sigma_xy^2 J J^T, height.py),
+            # the height's through q itself
+            c_arr = np.zeros((3, 3))
+            c_arr[:2, :2] = h**2 * q_covariance(u, sxy)
+            cov = pose.rotation @ c_arr @ pose.rotation.T + var_h * np.outer(q_site, q_site) + np.eye(3) * 1e-4
+            w = np.linalg.inv(cov)
+            info += w
+            vec += w @ s
+        if not info.any():
+            return None
+        cov = np.linalg.inv(info)
+        return cov @ vec, cov
+
+    def _past(self, aid: str, t_target: float):
+        hist = self._hist.get(aid)
+        if not hist:
+            return None
+        best = None
+        for rec in hist:
+            if rec[0] <= t_target:
+                best = rec
+        if best is None or t_target - best[0] > 0.2:
+            return None
+        return best
+
+    def altitude(self, z_m: float, sigma_m: float) -> None:
+        for h in self.hyps:
+            h.kf.update(np.array([[z_m]]), R=np.array([[sigma_m**2]]), H=np.array([[0.0, 0.0, 1.0]]))
