@@ -308,6 +308,7 @@ def replay_manifest_live(
     loop: bool = False,
     chunk_frames: int = 480,
     peak_full_scale: float = 0.5,
+    max_queued_s: float | None = None,
 ) -> Iterator[LiveReplay]:
     """Play a recording (manifest + WAVs) on one fake ALSA array per manifest array.
 
@@ -316,7 +317,7 @@ def replay_manifest_live(
     the site's channel map reads them back), int16, one scale for all arrays
     (``peak_full_scale`` at the loudest sample), at ``speed`` x real time; after the end
     the devices deliver silence (or the recording again with ``loop``). ``chunk_frames``
-    must equal the capture's ``blocksize_frames``.
+    must equal the capture's ``blocksize_frames``; ``max_queued_s`` as in :class:`FifoFeeder`.
     """
     from dataclasses import replace
 
@@ -341,7 +342,7 @@ def replay_manifest_live(
     with fake_alsa_arrays(directory, fakes) as fds:
         feeders = {
             a.id: FifoFeeder(fds[names[a.id]], to_int16_frames(audio[a.id] * scale), sample_rate_hz=m.sample_rate_hz,
-                             chunk_frames=chunk_frames, loop=loop, speed=speed)
+                             chunk_frames=chunk_frames, loop=loop, speed=speed, max_queued_s=max_queued_s)
             for a in m.arrays
         }
         site = Site(
