@@ -12,11 +12,22 @@ profiles; front-end benchmarks render static sources):
 * :func:`propagate` with :class:`Trajectory` (moving source, image sources, obstacles
   with Maekawa diffraction, air absorption), :func:`maekawa_db`, :func:`leg_detour`.
 
+Example: one mono clip of a profile's rotor sound at 1 m while it flies forward::
+
+    st = fly([Segment("horizontal", delta_m=(6, 0, 0), speed_m_s=2.0)], profile,
+             start_m=(0, 0, 1.5), rng=rng)
+    p_pa = rotor_sound(st.t_s, st.rotor_bpf_hz, profile, sample_rate_hz=48000,
+                       t0_s=0.0, n_samples=int(st.duration_s * 48000), rng=rng)
+
+and a static source heard by an array: ``propagate(p_pa, Trajectory.static(xyz), [mics_m],
+sample_rate_hz=..., n_samples=..., speed_of_sound_m_s=..., room=site.room)``.
+
 ``sim`` never imports ``frontend``, ``tracking`` or ``mavlink``.
 """
 
 from aim_mav.sim.acoustics import (
     band_noise,
+    bpf_from_rpm,
     diffuse_noise,
     rms_to_spl_db,
     rotor_sound,
@@ -48,6 +59,7 @@ __all__ = [
     "rotor_layout",
     "mix",
     "rotor_sound",
+    "bpf_from_rpm",
     "tone",
     "band_noise",
     "speech_like",

@@ -21,6 +21,7 @@ __all__ = [
     "spl_to_rms_pa",
     "rms_to_spl_db",
     "rotor_sound",
+    "bpf_from_rpm",
     "tone",
     "band_noise",
     "speech_like",
@@ -55,6 +56,11 @@ def coloured_noise(rng: np.random.Generator, n: int, sample_rate_hz: int, *, slo
     shape = np.where((f >= f_lo_hz) & (f <= f_hi_hz), (np.maximum(f, f_lo_hz) / 1000.0) ** (slope_db_oct / 6.0206), 0.0)
     x = sfft.irfft(spec * shape, n_fft, axis=-1)[:, :n]
     return x / np.maximum(x.std(axis=-1, keepdims=True), 1e-30)
+
+
+def bpf_from_rpm(rpm: np.ndarray, n_blades: int) -> np.ndarray:
+    """F_BPF = n_blades * rpm / 60 (e.g. motor rpm from ESC telemetry -> :func:`rotor_sound`)."""
+    return np.asarray(rpm, float) * n_blades / 60.0
 
 
 def rotor_sound(

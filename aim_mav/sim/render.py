@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -24,13 +25,14 @@ import yaml
 
 from aim_mav.audio.recording import write_wav
 from aim_mav.config import params_dir, speed_of_sound_m_s
+from aim_mav.errors import AimWarning, ConfigError
 from aim_mav.formats import write_truth
 from aim_mav.sim.acoustics import band_noise, diffuse_noise, rotor_sound, self_noise, speech_like, tone
 from aim_mav.sim.flight import FlightState, fly, plan_duration_s
 from aim_mav.sim.propagation import Trajectory, propagate
 from aim_mav.sim.scenario import Scenario
 
-__all__ = ["render", "render_audio", "RenderResult", "LEAD_S", "TRUTH_RATE_HZ"]
+__all__ = ["render", "render_audio", "check_geometry", "RenderResult", "LEAD_S", "TRUTH_RATE_HZ"]
 
 LEAD_S = 0.3          # source rendered from -LEAD_S: covers paths up to ~100 m
 TRUTH_RATE_HZ = 100.0
@@ -52,6 +54,37 @@ def _duration(scn: Scenario) -> float:
     return scn.duration_s if scn.duration_s is not None else plan_duration_s(list(scn.plan), scn.flight)
 
 
+def check_geometry(scn: Scenario, state: FlightState) -> None:
+    """The flight and the arrays must be inside the room (image sources assume it) and the
+    arrays outside every obstacle: a ConfigError naming the scenario otherwise. A flight
+    through an obstacle only warns (the acoustics stay defined, the plan is probably wrong).
+    """
+    room = scn.site.room
+    tol = 0.01
+    if room is not None:
+        lo, hi = np.asarray(room.min_m) - tol, np.asarray(room.max_m) + tol
+        out = np.any((state.position_m < lo) | (state.position_m > hi), axis=1) & (state.t_s >= 0)
+        if out.any():
+            i = int(np.argmax(out))
+            raise ConfigError(f"{scn.source}: plan: the drone leaves the room of site '{scn.site.name}' at "
+                              f"t={state.t_s[i]:.2f} s, position {np.round(state.position_m[i], 2).tolist()} "
+                              f"(room {list(room.min_m)}..{list(room.max_m)})")
+        for a in scn.site.arrays:
+            m = a.mics_site_m()
+            if np.any((m < lo) | (m > hi)):
+                raise ConfigError(f"{scn.source}: site: array '{a.id}' at {list(a.position_m)} is outside the room")
+    for box in scn.site.obstacles:
+        lo, hi = np.asarray(box.min_m), np.asarray(box.max_m)
+        for a in scn.site.arrays:
+            if np.any(np.all((a.mics_site_m() > lo) & (a.mics_site_m() < hi), axis=1)):
+                raise ConfigError(f"{scn.source}: site: array '{a.id}' is inside obstacle '{box.name}'")
+        inside = np.all((state.position_m > lo) & (state.position_m < hi), axis=1)
+        if inside.any():
+            i = int(np.argmax(inside))
+            warnings.warn(f"{scn.source}: plan: the drone flies through obstacle '{box.name}' at "
+                          f"t={state.t_s[i]:.2f} s", AimWarning, stacklevel=3)
+
+
 def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], None] | None = None) -> RenderResult:
     """Simulate ``scn`` in memory (no files); see :func:`render` for the files."""
     ss = np.random.SeedSequence(seed)
@@ -62,6 +95,7 @@ def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], No
     c = speed_of_sound_m_s(scn.temperature_c)
     state = fly(list(scn.plan), scn.drone, start_m=scn.start_m, start_yaw_deg=scn.start_yaw_deg, params=scn.flight,
                 rng=r_fly, t_start_s=-LEAD_S - 0.05, duration_s=dur + 0.05)
+    check_geometry(scn, state)
     n_src = int(round((dur + LEAD_S) * fs))
     src = rotor_sound(state.t_s, state.rotor_bpf_hz, scn.drone, sample_rate_hz=fs, t0_s=-LEAD_S, n_samples=n_src, rng=r_rotor)
     site = scn.site
@@ -118,7 +152,7 @@ def render(scenario: Scenario, out_dir: str | os.PathLike[str], *, seed: int = 0
     Writes ``manifest.yaml`` (DESIGN.md "Recording": ``units: pascal``, geometry and drone
     by name, ``channels: [0..n-1]``, temperature, takeoff and route extras), ``<id>.wav``
     per array (float32, pascal, only the microphone channels) and ``truth.csv`` at
-    100 Hz (``motion``: the basic motion of the plan segment being flown; combined moves
+    100 Hz (``yaw_deg`` wrapped to [-180, 180); ``motion``: the basic motion of the plan segment being flown; combined moves
     carry their dominant motion, see :class:`aim_mav.sim.flight.Segment`).
     """
     out = Path(out_dir)
@@ -163,6 +197,7 @@ def render(scenario: Scenario, out_dir: str | os.PathLike[str], *, seed: int = 0
     st = res.flight
     t = np.arange(int(math.floor(res.duration_s * TRUTH_RATE_HZ)) + 1) / TRUTH_RATE_HZ
     idx = np.clip(np.searchsorted(st.t_s, t - 1e-9), 0, st.t_s.size - 1)
-    write_truth(out / "truth.csv", t, st.position_at(t), np.degrees(np.interp(t, st.t_s, st.yaw_rad)),
+    yaw_deg = (np.degrees(np.interp(t, st.t_s, st.yaw_rad)) + 180.0) % 360.0 - 180.0  # [-180, 180)
+    write_truth(out / "truth.csv", t, st.position_at(t), yaw_deg,
                 [str(m) for m in st.motion[idx]])
     return path

@@ -9,6 +9,6 @@ room:
 temperature_c: 20.0
 obstacles:
   - {name: shelf_ew, min_m: [6.5, 8.6, 0.0], max_m: [11.5, 9.1, 2.2]}
-  - {name: shelf_ns, min_m: [8.75, 10.0, 0.0], max_m: [9.25, 13.0, 2.2]}
+  - {name: shelf_ns, min_m: [8.75, 9.6, 0.0], max_m: [9.25, 11.0, 2.2]}   # ends short of the 5 m square
 arrays:
   - {id: a1, geometry: respeaker_4mic, position_m: [9.0, 0.8, 0.05], yaw_deg: 0.0}

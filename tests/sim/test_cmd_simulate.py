@@ -88,6 +88,33 @@ def test_bad_scenario_is_one_line_exit_2(tmp_path, capsys, text, message):
     assert "Traceback" not in err[0]
 
 
+def test_flight_leaving_the_room_is_one_line_exit_2(tmp_path, capsys):
+    scn = write(tmp_path, GOOD.replace("dx_m: 0.6", "dx_m: 6.0"))
+    assert main(["simulate", str(scn), "-o", str(tmp_path / "o"), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the drone leaves the room" in err[0] and "t=" in err[0], err
+
+
+def test_flight_through_an_obstacle_warns(tmp_path):
+    text = GOOD.replace("  arrays:\n", "  obstacles:\n    - {name: crate, min_m: [3.2, 2.0, 0.0], max_m: [3.4, 3.0, 2.0]}\n  arrays:\n")
+    scn = load_scenario(write(tmp_path, text))
+    from aim_mav.errors import AimWarning
+    from aim_mav.sim import render_audio
+
+    with pytest.warns(AimWarning, match="flies through obstacle 'crate'"):
+        render_audio(scn)
+
+
+def test_profile_outside_params_is_copied_beside_the_manifest(tmp_path):
+    prof = (Path(__file__).resolve().parents[2] / "params" / "drones" / "dji_mini2.yaml").read_text()
+    (tmp_path / "my_quad.yaml").write_text(prof.replace("name: dji_mini2", "name: my_quad"))
+    scn = write(tmp_path, GOOD.replace("drone: dji_mini2", "drone: my_quad.yaml"))
+    out = tmp_path / "out"
+    assert main(["simulate", str(scn), "-o", str(out), "-q"]) == 0
+    rec = open_recording(out / "manifest.yaml")
+    assert rec.manifest.drone.name == "my_quad" and (out / "drone.yaml").is_file()
+
+
 def test_missing_scenario_file(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "nope.yaml"), "-o", str(tmp_path / "o")]) == 2
     assert "unknown scenario" in capsys.readouterr().err

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from aim_mav.config import load_site
-from aim_mav.sim import load_scenario, plan_duration_s
+from aim_mav.sim import fly, load_scenario, plan_duration_s
+from aim_mav.sim.render import check_geometry
 from aim_mav.sim.propagation import leg_detour
 
 PARAMS = Path(__file__).resolve().parents[2] / "params"
@@ -19,7 +20,9 @@ SCENARIOS = sorted((PARAMS / "scenarios").rglob("*.yaml"))
 def test_scenario_loads(path, recwarn):
     s = load_scenario(path)
     assert plan_duration_s(list(s.plan), s.flight) > 5.0
-    assert not [w for w in recwarn if "unknown key" in str(w.message)]
+    st = fly(list(s.plan), s.drone, start_m=s.start_m, start_yaw_deg=s.start_yaw_deg, params=s.flight)
+    check_geometry(s, st)  # inside the room, clear of every obstacle
+    assert not [w for w in recwarn if "unknown key" in str(w.message) or "obstacle" in str(w.message)]
 
 
 def test_readme_lists_every_paper_scenario():
