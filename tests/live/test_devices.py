@@ -107,3 +107,14 @@ def test_devices_verb_checks_a_site_file(fake_arrays, tmp_path, capsys):
     # the shipped example names real hardware, absent here
     assert main(["devices", "--site", "example_live"]) == 2
     assert "no input device named like 'seeed-8mic-voicecard'" in capsys.readouterr().err
+
+
+def test_missing_sounddevice_is_a_clear_error(monkeypatch, capsys):
+    """Without sounddevice (or PortAudio) the verb says what to install; exit status 2."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "sounddevice", None)  # makes `import sounddevice` fail
+    with pytest.raises(DeviceError, match=r"live capture needs sounddevice: pip install 'aim-mav\[live\]'"):
+        list_input_devices()
+    assert main(["devices"]) == 2
+    assert "needs sounddevice" in capsys.readouterr().err
