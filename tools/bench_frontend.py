@@ -40,23 +40,26 @@ from aim_mav.frontend import BpfAnalyzer, BpfConfig, FrontEnd, iter_frames  # no
 DATA = REPO.parent / "shared" / "data"
 
 
-def clip_bpf(path: Path, **kw) -> tuple[float, np.ndarray]:
+def clip_bpf(path: Path, config: BpfConfig = BpfConfig(), **kw) -> tuple[float, np.ndarray]:
+    """Per-frame BPF (50 ms hops) and the whole-clip harmonic fit with the same search options."""
     fs, x = read_wav(path)
-    an = BpfAnalyzer(fs, **kw)
+    an = BpfAnalyzer(fs, config=config, **kw)
     per_frame = np.array([an.update(fr[0]).bpf_hz for _, fr in iter_frames(x[0], fs)])
-    ref = BpfAnalyzer(fs, config=BpfConfig(window_s=len(x[0]) / fs), **kw).update(x[0]).bpf_hz
+    whole = BpfConfig(**{**config.__dict__, "window_s": len(x[0]) / fs})
+    ref = BpfAnalyzer(fs, config=whole, **kw).update(x[0]).bpf_hz
     return ref, per_frame
 
 
 def crazyflie() -> list[str]:
     prof = load_drone("crazyflie21")
-    lines = ["1a. Crazyflie propeller clips (44.1 kHz): median per-frame BPF vs whole-clip harmonic fit",
+    lines = ["1a. Crazyflie propeller clips (44.1 kHz): median per-frame BPF (50 ms hops, 0.1 s frequency window)",
+             "    vs a harmonic fit over the whole 5 s clip (the harmonic estimator on one 5 s window, crazyflie21 range)",
              f"{'clip':<10}{'ref Hz':>9}{'median':>9}{'err %':>8}{'p10':>8}{'p90':>8}   | generic range: {'median':>7}{'err %':>8}"]
     ok_p = ok_g = 0
     files = sorted((DATA / "crazyflie_propellers").glob("*.wav"))
     for f in files:
         ref, v = clip_bpf(f, search_hz=prof.bpf_range_hz, n_blades=prof.n_blades)
-        ref_g, vg = clip_bpf(f)
+        _, vg = clip_bpf(f)
         e = 100 * (np.nanmedian(v) / ref - 1)
         eg = 100 * (np.nanmedian(vg) / ref - 1)
         ok_p += abs(e) <= 0.5
@@ -67,12 +70,15 @@ def crazyflie() -> list[str]:
     return lines
 
 
-def motor() -> list[str]:
-    lines = ["1b. Motor throttle clips (48 kHz, generic range, no profile): median BPF per clip"]
+MOTOR_SEARCH_HZ = (40.0, 480.0)  # 1300 KV on 3S (11.1 V): <= 240 rev/s, 2 blades -> BPF <= 480 Hz
+
+
+def motor(search_hz=MOTOR_SEARCH_HZ, title="search 40-480 Hz from the motor rating (1300 KV, 3S), blade count unknown") -> list[str]:
+    lines = [f"1b. Motor throttle clips (48 kHz, {title}): median BPF per clip"]
     rows = []
     for f in sorted((DATA / "motor_throttle_clips").glob("*.wav")):
         thr = int(f.stem.split("_")[-2].rstrip("pct"))
-        _, v = clip_bpf(f)
+        _, v = clip_bpf(f, search_hz=search_hz)
         rows.append((thr, f.stem, float(np.nanmedian(v)), float(np.mean(np.isfinite(v)))))
     k = np.median([b / t for t, _, b, _ in rows])
     for t, name, b, fin in rows:
@@ -87,28 +93,32 @@ def motor() -> list[str]:
 def families(n_frames: int) -> list[str]:
     rng = np.random.default_rng(5)
     fs = 48000
-    lines = ["2. Synthetic families at 10 dB SNR (BPF ~330 Hz, 50 ms windows, DJI-Mini-2 harmonics, 0.3 % rpm wander)"]
+    lines = ["2. Synthetic families at 10 dB SNR (BPF ~330 Hz, 50 ms hops, DJI-Mini-2 harmonics, 0.3 % rpm wander per rotor)"]
 
     def mono(rotors):
         x = synth.render(rng, np.zeros((1, 3)), np.array([1.0, 0, 0]), fs=fs, duration_s=n_frames * 0.05,
                          rotors=rotors, ambient_db=None, self_noise_db=None, broadband_db=-40.0, rpm_jitter=0.003)[0]
         return x + rng.standard_normal(len(x)) * np.sqrt(np.mean(x**2) / 10.0 * (fs / 2) / 4000.0)
 
-    for split in (15.0, 20.0, 30.0, 40.0):
-        lo, hi = 330.0 - split / 2, 330.0 + split / 2
-        x = mono((synth.Rotor(lo), synth.Rotor(lo), synth.Rotor(hi), synth.Rotor(hi)))
-        an = BpfAnalyzer(fs, search_hz=(200.0, 520.0), n_blades=2)
-        est = [an.update(fr[0]) for _, fr in iter_frames(x, fs)]
-        two = [e for e in est if e.n_peaks == 2]
-        err = [max(abs(e.peaks_hz[0] - lo), abs(e.peaks_hz[1] - hi)) for e in two]
-        lines.append(f"  split {split:>4.0f} Hz: two families in {100 * len(two) / len(est):5.1f} % of {len(est)} frames"
-                     f" (median family error {np.median(err) if err else float('nan'):.2f} Hz)")
-    x = mono((synth.Rotor(330.0),) * 4)
-    an = BpfAnalyzer(fs, search_hz=(200.0, 520.0), n_blades=2)
-    est = [an.update(fr[0]) for _, fr in iter_frames(x, fs)]
-    one = np.mean([e.n_peaks == 1 for e in est])
-    err = np.median([abs(e.bpf_hz - 330.0) for e in est])
-    lines.append(f"  single family: never split in {100 * one:5.1f} % of {len(est)} frames (median BPF error {err:.2f} Hz)")
+    sigs = {split: mono((synth.Rotor(330.0 - split / 2),) * 2 + (synth.Rotor(330.0 + split / 2),) * 2)
+            for split in (15.0, 20.0, 30.0, 40.0)}
+    single = mono((synth.Rotor(330.0),) * 4)
+    for cfg, label in ((BpfConfig(), "frequency window 0.1 s (default; +25 ms latency)"),
+                       (BpfConfig(window_s=0.05), "frequency window 0.05 s (= the DoA window)")):
+        lines.append(f"  {label}:")
+        for split, x in sigs.items():
+            lo, hi = 330.0 - split / 2, 330.0 + split / 2
+            an = BpfAnalyzer(fs, search_hz=(200.0, 520.0), n_blades=2, config=cfg)
+            est = [an.update(fr[0]) for _, fr in iter_frames(x, fs)]
+            two = [e for e in est if e.n_peaks == 2]
+            err = [max(abs(e.peaks_hz[0] - lo), abs(e.peaks_hz[1] - hi)) for e in two]
+            lines.append(f"    split {split:>4.0f} Hz: two families in {100 * len(two) / len(est):5.1f} % of {len(est)} frames"
+                         f" (median family error {np.median(err) if err else float('nan'):.2f} Hz)")
+        an = BpfAnalyzer(fs, search_hz=(200.0, 520.0), n_blades=2, config=cfg)
+        est = [an.update(fr[0]) for _, fr in iter_frames(single, fs)]
+        one = np.mean([e.n_peaks == 1 for e in est])
+        err = np.median([abs(e.bpf_hz - 330.0) for e in est])
+        lines.append(f"    single family: never split in {100 * one:5.1f} % of {len(est)} frames (median BPF error {err:.2f} Hz)")
     return lines
 
 
@@ -144,6 +154,7 @@ def main() -> None:
     out = []
     out += crazyflie()
     out += motor()
+    out += motor((80.0, 1500.0), "generic 80-1500 Hz range, no rating")
     out += families(60 if a.quick else 200)
     out += ["3. " + line if i == 0 else line for i, line in enumerate(bench_doa.run_all(a.quick))]
     out += speed(40 if a.quick else 200)

@@ -51,7 +51,7 @@ class BpfConfig:
     """
 
     search_hz: tuple[float, float] = (80.0, 1500.0)
-    window_s: float = 0.05
+    window_s: float = 0.1
     n_harmonics: int = 8
     max_freq_hz: float = 8000.0
     peak_snr_db: float = 8.0
@@ -59,7 +59,7 @@ class BpfConfig:
     max_split: float = 0.16
     split_tolerance_hz: float = 3.0
     split_min_level_db: float = -20.0
-    split_snr_db: float = 12.0
+    split_snr_db: float = 10.0
     odd_ratio: float = 0.25
     continuity_ratio: float = 0.5
     pad_factor: int = 4
@@ -311,6 +311,8 @@ class BpfAnalyzer:
         self._prev: float | None = None
         self._prev_age = 0
         self.last_peaks: Peaks | None = None
+        self.last_power: np.ndarray | None = None
+        self.last_n = 0
         self.last_band: tuple[int, int] | None = None
 
     def reset(self) -> None:
@@ -322,6 +324,7 @@ class BpfAnalyzer:
         buf = np.concatenate([self._buf, np.asarray(mono, float)])[-self.n_window :]
         self._buf = buf
         p, bin_hz = bpf_spectrum(buf, self.fs, pad_factor=self.config.pad_factor)
+        self.last_power, self.last_n = p, len(buf)
         lo, hi = self.search_hz
         peaks = find_peaks(p, bin_hz, len(buf), lo_hz=0.45 * lo, hi_hz=min(self.config.max_freq_hz, 0.45 * self.fs), snr_db=self.config.peak_snr_db)
         self.last_peaks = peaks

@@ -68,17 +68,21 @@ class DoaConfig:
     carry little direction on a 9 cm array). ``coarse_max_hz``: upper bound of the
     per-pair search band (further capped at each pair's aliasing limit). ``refine``:
     joint SRP-PHAT Newton refinement. ``phat_beta``: 1 is PHAT; below 1 keeps some of
-    the magnitude so that strong drone bins count more (PHAT-beta).
+    the magnitude so that strong drone bins count more (PHAT-beta). ``bin_stride``: use
+    every n-th bin of the Hann spectrum (neighbouring bins of a Hann window are strongly
+    correlated, so 2 costs little accuracy and halves the work; the lag period
+    n_fft / stride stays far above the +-13-sample delays).
     """
 
     band_hz: tuple[float, float] = (400.0, 6000.0)
     coarse_max_hz: float = 6000.0
     method: Literal["srp", "ls"] = "srp"
-    grid_step: float = 0.05
+    grid_step: float = 0.08
     refine: bool = True
-    refine_iterations: int = 4
+    refine_iterations: int = 3
     phat_beta: float = 1.0
     fft_oversample: int = 1
+    bin_stride: int = 2
 
 
 def array_pairs(n_mics: int) -> np.ndarray:
@@ -118,10 +122,13 @@ def ls_doa(
     d = np.asarray(pair_diff_m, dtype=float)[:, :2]
     b = -speed_of_sound_m_s * np.asarray(tdoa_s, dtype=float)
     w = np.ones(len(b)) if weights is None else np.asarray(weights, dtype=float)
-    a = (d * w[:, None]).T @ d
-    if np.linalg.cond(a) > 1e8:
+    dw = d * w[:, None]
+    a = dw.T @ d
+    rhs = dw.T @ b
+    det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+    if not det > 1e-8 * (a[0, 0] + a[1, 1]) ** 2:
         raise AudioFormatError("the microphone pairs left do not span the array plane; no direction")
-    v = np.linalg.solve(a, (d * w[:, None]).T @ b)
+    v = np.array([a[1, 1] * rhs[0] - a[0, 1] * rhs[1], a[0, 0] * rhs[1] - a[1, 0] * rhs[0]]) / det
     return _angles(v) + (v,)
 
 
@@ -157,6 +164,21 @@ def _gcc_table(cw: np.ndarray, n_fft: int, lmax: int) -> np.ndarray:
     r = sfft.irfft(cw, n_fft, axis=-1)
     idx = np.arange(-lmax, lmax + 1)
     return r[:, idx % n_fft] * (n_fft / 2.0)
+
+
+def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parabolic peak of GCC tables at lags -lmax..lmax: (lag in samples, normalised height)."""
+    lags = np.arange(-lmax, lmax + 1, dtype=float)
+    allowed = np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0)
+    k = np.argmax(np.where(allowed, seg, -np.inf), axis=1)
+    k = np.clip(k, 1, len(lags) - 2)
+    rows = np.arange(len(k))
+    y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
+    den = y0 - 2 * y1 + y2
+    delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+    delta = np.clip(delta, -0.5, 0.5)
+    height = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(norm, 1e-300)
+    return lags[k] + delta, height
 
 
 def _gcc_peaks(
@@ -246,16 +268,20 @@ class DoaEstimator:
         f = np.fft.rfftfreq(self.n_fft, 1.0 / self.fs)
         lo, hi = config.band_hz
         hi = min(hi, 0.45 * self.fs)
-        self.bins = np.nonzero((f >= lo) & (f <= hi))[0]
+        self.bins = np.nonzero((f >= lo) & (f <= hi))[0][:: max(1, config.bin_stride)]
         if len(self.bins) < 4:
             raise ConfigError(f"DoA band {config.band_hz} Hz holds fewer than 4 bins at {self.fs:g} Hz")
         fb = f[self.bins]
         self.omega = 2 * np.pi * fb
+        self.omega_sq = self.omega**2
         alias_hz = self.c / (2 * self.dist_m)
         top = np.minimum(alias_hz, config.coarse_max_hz)
         self.coarse_w = (fb[None, :] <= top[:, None]).astype(float)
         self.coarse_norm = self.coarse_w.sum(axis=1)
         self.lmax = int(np.ceil(self.max_lag.max())) + 2
+        lags = np.arange(-self.lmax, self.lmax + 1)
+        # GCC at integer lags straight from the band bins: R(l) = (2/n_fft) Re sum_f C_f e^{j w_f l / fs}
+        self.lag_exp = np.exp(1j * np.outer(self.omega / self.fs, lags))  # (n_bins, n_lags)
         step = config.grid_step
         gx = np.arange(-1.0, 1.0 + 1e-9, step)
         vx, vy = np.meshgrid(gx, gx, indexing="ij")
@@ -285,9 +311,8 @@ class DoaEstimator:
         p = self.pairs[sel]
         c_hat = _phat(spec[p[:, 0]] * np.conj(spec[p[:, 1]]), self.config.phat_beta)
         # per-pair peaks, band-limited below each pair's aliasing limit
-        full = np.zeros((len(sel), self.n_fft // 2 + 1), complex)
-        full[:, self.bins] = c_hat * self.coarse_w[sel]
-        lag, height, table = _gcc_peaks(full, self.n_fft, self.max_lag[sel], self.coarse_norm[sel], lmax=self.lmax)
+        lag, height = _table_peaks(((c_hat * self.coarse_w[sel]) @ self.lag_exp).real, self.lmax,
+                                   self.max_lag[sel], self.coarse_norm[sel])
         tau = lag / self.fs
         wts = np.clip(height, 0.02, 1.0) ** 2
         d = self.diff_m[sel]
@@ -296,8 +321,7 @@ class DoaEstimator:
         except AudioFormatError:
             return None
         if self.config.method == "srp":
-            full[:, self.bins] = c_hat
-            v = self._grid_start(_gcc_table(full, self.n_fft, self.lmax), sel, v)
+            v = self._grid_start((c_hat @ self.lag_exp).real, sel, v)
         if self.config.refine:
             v = self._refine(c_hat, d, v)
         r = float(np.hypot(*v))
@@ -328,36 +352,40 @@ class DoaEstimator:
         return v_ls if s_ls >= srp[k] else self.grid_v[k].copy()
 
     def _response(self, c_hat: np.ndarray, d: np.ndarray, v: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """J(v), its gradient and Hessian in v (exact derivatives of the continuous GCC)."""
         tau = -(d @ v) / self.c
         e = c_hat * np.exp(1j * np.outer(tau, self.omega))
         re = e.real
-        im = e.imag
         j = float(re.sum())
-        g_tau = -(im @ self.omega)
-        h_tau = -(re @ (self.omega**2))
+        g_tau = -(e.imag @ self.omega)
+        h_tau = -(re @ self.omega_sq)
         grad = -(d.T @ g_tau) / self.c
         hess = (d.T * h_tau) @ d / self.c**2
         return j, grad, hess
 
     def _refine(self, c_hat: np.ndarray, d: np.ndarray, v0: np.ndarray) -> np.ndarray:
+        """Newton ascent of J(v) from v0; stops at a non-concave point, a fall or convergence."""
         v = v0.copy()
         j0, grad, hess = self._response(c_hat, d, v)
-        best = (j0, v.copy())
+        best_j, best_v = j0, v.copy()
         for _ in range(self.config.refine_iterations):
-            evals = np.linalg.eigvalsh(hess)
-            if evals.max() >= 0:  # not at a maximum's basin: leave the LS answer
+            a, b, c2 = hess[0, 0], hess[0, 1], hess[1, 1]
+            det = a * c2 - b * b
+            if not (a < 0 and det > 0):  # not inside a maximum's basin: keep what we have
                 break
-            step = -np.linalg.solve(hess, grad)
-            if np.hypot(*step) > 0.2:
+            step = -np.array([c2 * grad[0] - b * grad[1], a * grad[1] - b * grad[0]]) / det
+            size = float(np.hypot(step[0], step[1]))
+            if size > 0.2:
                 break
             v = v + step
-            r = np.hypot(*v)
+            r = float(np.hypot(v[0], v[1]))
             if r > 1.0:
                 v = v / r
+            if size < 2e-4:  # ~0.01 deg: converged, no need to evaluate again
+                best_v = v.copy()
+                break
             j, grad, hess = self._response(c_hat, d, v)
-            if j < best[0]:
+            if j < best_j:
                 break
-            best = (j, v.copy())
-            if np.hypot(*step) < 1e-6:
-                break
-        return best[1]
+            best_j, best_v = j, v.copy()
+        return best_v

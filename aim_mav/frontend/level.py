@@ -81,12 +81,30 @@ def check_input(
     return InputCheck(xc, live, ref, frozenset(flags))
 
 
-def band_level_db(x: np.ndarray, sample_rate_hz: float, *, p_ref: float, band_hz: tuple[float, float] = (50.0, 8000.0)) -> float:
-    """Band level of one channel in dB re ``p_ref`` (Parseval on the Hann spectrum)."""
-    n = len(x)
-    w = np.hanning(n + 2)[1:-1]
-    n_fft = sfft.next_fast_len(n, real=True)
-    p = np.abs(sfft.rfft(x * w, n_fft)) ** 2
+def band_level_db(
+    x: np.ndarray | None,
+    sample_rate_hz: float,
+    *,
+    p_ref: float,
+    band_hz: tuple[float, float] = (50.0, 8000.0),
+    power: np.ndarray | None = None,
+    n_samples: int = 0,
+) -> float:
+    """Band level of one channel in dB re ``p_ref`` (Parseval on the Hann spectrum).
+
+    Either the samples ``x`` or an already computed Hann power spectrum ``power`` of
+    ``n_samples`` samples (any zero padding) may be given.
+    """
+    if power is None:
+        n = len(x)
+        w = np.hanning(n + 2)[1:-1]
+        n_fft = sfft.next_fast_len(n, real=True)
+        p = np.abs(sfft.rfft(x * w, n_fft)) ** 2
+    else:
+        n = n_samples
+        w = np.hanning(n + 2)[1:-1]
+        p = power
+        n_fft = 2 * (len(p) - 1)
     f = np.arange(len(p)) * sample_rate_hz / n_fft
     m = (f >= band_hz[0]) & (f <= band_hz[1])
     power = 2.0 * p[m].sum() / (n_fft * np.sum(w**2))

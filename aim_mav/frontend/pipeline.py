@@ -107,14 +107,18 @@ class FrontEnd:
         )
         flags = chk.flags
         x = chk.audio
-        level = band_level_db(x[chk.reference], self.fs, p_ref=self.p_ref)
         if "silent" in flags:
             self.bpf.update(np.zeros(x.shape[1]))
+            level = band_level_db(x[chk.reference], self.fs, p_ref=self.p_ref)
             return Observation(t_s, self.array_id, None, None, level_db=level, snr_db=float("nan"), flags=flags)
         doa: DoaEstimate | None = None
         if chk.live.sum() >= 3:
             doa = self.doa.estimate(self.doa.spectra(x), live=chk.live)
         bpf: BpfEstimate = self.bpf.update(x[chk.reference])
+        if self.bpf.last_n == x.shape[1]:
+            level = band_level_db(None, self.fs, p_ref=self.p_ref, power=self.bpf.last_power, n_samples=self.bpf.last_n)
+        else:
+            level = band_level_db(x[chk.reference], self.fs, p_ref=self.p_ref)
         snr = snr_db(self.bpf.last_peaks, bpf, self.bpf.last_band)
         penalty = 1.0
         for f, k in (("nan", 0.5), ("clipped", 0.5), ("short", 0.5), ("dead_mic", 0.8)):

@@ -50,3 +50,57 @@ def test_silence_gives_no_bpf():
     an = BpfAnalyzer(FS)
     e = an.update(np.zeros(2400))
     assert np.isnan(e.bpf_hz) and e.n_peaks == 0
+
+
+def _clip(path, **kw):
+    from aim_mav.audio import read_wav
+
+    fs, x = read_wav(path)
+    an = BpfAnalyzer(fs, **kw)
+    per_frame = np.array([an.update(fr[0]).bpf_hz for _, fr in iter_frames(x[0], fs)])
+    cfg = kw.pop("config", BpfConfig())
+    whole = BpfConfig(**{**cfg.__dict__, "window_s": x.shape[1] / fs})
+    ref = BpfAnalyzer(fs, config=whole, **kw).update(x[0]).bpf_hz
+    return ref, per_frame
+
+
+@pytest.mark.filterwarnings("ignore::scipy.io.wavfile.WavFileWarning")
+@pytest.mark.parametrize("clip", ["40000", "48000", "56000", "60000", "64000"])
+def test_crazyflie_median_bpf_within_half_a_percent_of_whole_clip_fit(shared_data, clip):
+    from aim_mav.config import load_drone
+
+    prof = load_drone("crazyflie21")
+    ref, v = _clip(shared_data / "crazyflie_propellers" / f"{clip}.wav", search_hz=prof.bpf_range_hz, n_blades=prof.n_blades)
+    assert 640.0 < ref < 830.0  # the BPF, not the shaft line at half of it
+    assert abs(np.nanmedian(v) / ref - 1.0) < 0.005
+
+
+@pytest.mark.filterwarnings("ignore::scipy.io.wavfile.WavFileWarning")
+def test_motor_clips_bpf_proportional_to_throttle_without_octave_jumps(shared_data):
+    # search band from the motor's rating: 1300 KV on 3S -> <= 240 rev/s -> BPF <= 480 Hz
+    rows = []
+    for f in sorted((shared_data / "motor_throttle_clips").glob("*.wav")):
+        thr = int(f.stem.split("_")[-2].rstrip("pct"))
+        _, v = _clip(f, search_hz=(40.0, 480.0))
+        rows.append((thr, np.nanmedian(v)))
+    k = np.median([b / t for t, b in rows])
+    ratios = np.array([b / (k * t) for t, b in rows])
+    assert np.all((ratios > 0.75) & (ratios < 1.33)), ratios
+
+
+def test_two_families_15hz_apart_at_10db_snr(rng):
+    lo, hi = 322.5, 337.5
+    x = _mono(rng, (synth.Rotor(lo),) * 2 + (synth.Rotor(hi),) * 2, duration_s=2.0, snr_db=10.0)
+    an = BpfAnalyzer(FS, search_hz=(200, 520), n_blades=2)
+    est = [an.update(fr[0]) for _, fr in iter_frames(x, FS)][2:]  # after the 0.1 s window has filled
+    two = [e for e in est if e.n_peaks == 2]
+    assert len(two) >= 0.9 * len(est)
+    assert np.median([abs(e.peaks_hz[0] - lo) for e in two]) < 1.5
+    assert np.median([abs(e.peaks_hz[1] - hi) for e in two]) < 1.5
+
+
+def test_single_family_at_10db_snr_is_not_split(rng):
+    x = _mono(rng, (synth.Rotor(330.0),) * 4, duration_s=3.0, snr_db=10.0)
+    an = BpfAnalyzer(FS, search_hz=(200, 520), n_blades=2)
+    est = [an.update(fr[0]) for _, fr in iter_frames(x, FS)]
+    assert np.mean([e.n_peaks == 1 for e in est]) >= 0.95
