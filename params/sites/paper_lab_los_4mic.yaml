@@ -1,8 +1,5 @@
-# paper_lab_los with the ReSpeaker 4-mic array instead of the 6-mic one (paper Fig. 16).
-# in the middle. The squares of Sec. 6.2/6.3 are centred on (9, 9); the ReSpeaker 6-mic
-# array lies on the floor (5 cm stand, facing up) at the middle of the south side. Dimensions and reflection
-# coefficients (pressure: painted walls 0.5, concrete floor 0.6, ceiling 0.4) are
-# estimates: the paper gives the trajectories, not the hall.
+# paper_lab_los heard by the ReSpeaker 4-mic array instead of the 6-mic one (paper
+# Fig. 16). Keep the two files identical apart from the array.
 name: paper_lab_los_4mic
 room:
   min_m: [0.0, 0.0, 0.0]

@@ -1,6 +1,5 @@
-# paper_lab_plos with the ReSpeaker 4-mic array instead of the 6-mic one (paper Fig. 16).
-# middle of the area, so the drone is hidden from the array on part of each square (the
-# far side). Two 2.2 m high shelves forming a T about the centre (9, 9); sizes estimated.
+# paper_lab_plos (shelves in the middle) heard by the ReSpeaker 4-mic array instead of
+# the 6-mic one (paper Fig. 16). Keep the two files identical apart from the array.
 name: paper_lab_plos_4mic
 room:
   min_m: [0.0, 0.0, 0.0]
@@ -8,7 +7,7 @@ room:
   reflection: {walls: 0.5, floor: 0.6, ceiling: 0.4}
 temperature_c: 20.0
 obstacles:
-  - {name: shelf_ew, min_m: [6.5, 8.6, 0.0], max_m: [11.5, 9.1, 2.2]}
-  - {name: shelf_ns, min_m: [8.75, 9.6, 0.0], max_m: [9.25, 11.0, 2.2]}   # ends short of the 5 m square
+  - {name: shelf_ew, min_m: [7.5, 8.6, 0.0], max_m: [10.5, 9.1, 2.2]}
+  - {name: shelf_ns, min_m: [8.75, 9.6, 0.0], max_m: [9.25, 10.6, 2.2]}
 arrays:
   - {id: a1, geometry: respeaker_4mic, position_m: [9.0, 0.8, 0.05], yaw_deg: 0.0}
