@@ -24,9 +24,29 @@ thread, in :meth:`ArrayCapture.poll` / :meth:`ArrayCapture.next`:
   back. Closing is bounded (``close_timeout_s``, in a helper thread): a driver stuck inside
   a read must not hang the runtime.
 
+PortAudio enumerates devices once; a USB array re-plugged under another card number is
+only seen after a re-initialisation. :class:`SiteCapture` does that (:meth:`SiteCapture.rescan`,
+closing and reopening every array) when an array has been without a stream for
+``rescan_after_s``, unless a stream is stuck in its driver.
+
 Capture clock across a reopen: the lost wall-clock time is added to the sample count, so
 ``t_s`` keeps running at the pace of the host clock; between reopens it is the device's
-own sample clock (which drifts against other arrays' by their crystals' ppm).
+own sample clock (which drifts against other arrays' by their crystals' ppm; use
+``captured_monotonic_s`` to line arrays up on the host clock).
+
+Latency: a window is ready when the block holding its last sample arrives, so choose
+``blocksize_frames`` dividing ``hop_s`` (480 = 10 ms divides 50 ms and 25 ms); otherwise a
+window waits up to one more block. PortAudio's own input latency estimate for the open
+stream is :attr:`CaptureStats.input_latency_s`.
+
+Typical use (the runtime's processing thread)::
+
+    with SiteCapture(load_site("lab.yaml")) as capture:     # DeviceError/AudioFormatError: exit 2
+        for item in capture:                                 # until capture.close()
+            if isinstance(item, CaptureWindow):
+                observation = frontends[item.array_id].process(item.t_s, item.frame)
+            else:                                            # CaptureGap: coast, maybe STATUSTEXT
+                tracker_coasts(item.array_id, item.reason, item.detail)
 """
 
 from __future__ import annotations

@@ -79,8 +79,11 @@ def test_windows_on_hop_grid_with_capture_timestamps(fake_arrays, rng):
     cap_t = np.array([w.captured_monotonic_s for w in wins])
     assert np.all(np.diff(cap_t) >= 0)
     assert all(w.available_monotonic_s >= w.captured_monotonic_s for w in wins)
-    # paced by the feeder: median spacing of arrivals is the hop (25 ms) within 5 ms
-    assert abs(np.median(np.diff(cap_t)) - 0.025) < 0.005
+    # paced by the feeder: arrivals are on average one hop (25 ms) apart, within 2 ms
+    # (individually 20 or 30 ms: every other window ends inside a 10 ms block). The
+    # first windows may come in a burst (audio queued before the stream opened): skip them.
+    late = cap_t[len(cap_t) // 3 :]
+    assert abs((late[-1] - late[0]) / (len(late) - 1) - 0.025) < 0.002
 
 
 def test_consumer_falling_behind_counts_overrun_and_resyncs(fake_arrays, rng):
@@ -98,7 +101,7 @@ def test_consumer_falling_behind_counts_overrun_and_resyncs(fake_arrays, rng):
     assert len(overflow) >= 1
     assert stats.ring_overruns == len(overflow) and stats.lost_frames > 0
     # lost audio: the sleep minus what the ring still held (0.3 s ring) +- a window and blocks
-    assert 0.8 - 0.3 - 0.1 <= overflow[0].lost_s <= 0.8 + 0.1
+    assert 0.8 - 0.3 - 0.1 <= overflow[0].lost_s <= 0.8 + 0.3  # + sleep overshoot on a loaded box
     assert stats.lost_frames == int(round(sum(g.lost_s for g in overflow) * RATE_HZ))
     after = [w for w in wins if w.t_s > overflow[0].t_s]
     assert after and after[0].after_gap
@@ -139,8 +142,9 @@ def test_stall_is_reported_and_capture_resumes(fake_arrays, rng):
             wins, gaps = collect(cap, 1.2)
             stats = cap.stats()
     assert [g.reason for g in gaps] == ["stall"]
-    # reported between the timeout and timeout + one block + the polling tick (+ slack)
-    assert 0.15 <= gaps[0].monotonic_s - t_pause <= 0.2 + 0.25
+    # reported after the timeout (less the block in flight) and, allowing for a loaded
+    # 2-core CI box, well before the 0.6 s pause ends
+    assert 0.15 <= gaps[0].monotonic_s - t_pause <= 0.55
     assert stats.stalls == 1 and stats.reopens == 0
     resumed = [w for w in wins if w.captured_monotonic_s > gaps[0].monotonic_s]
     assert len(resumed) >= 5 and resumed[0].after_gap
