@@ -65,3 +65,11 @@ def test_warehouse_region_c_is_hidden_from_mic1_to_mic3():
     assert _blocked_everywhere("warehouse_fig18_3arrays", pts, ["mic1", "mic2", "mic3"]).all()
     # the fourth array (point X) sees region C
     assert not _blocked_everywhere("warehouse_fig18_4arrays", pts, ["mic4"]).any()
+
+
+def test_plos_site_hides_the_drone_on_part_of_the_10m_square():
+    s = np.linspace(4.0, 14.0, 41)
+    edge = np.concatenate([np.stack([s, np.full_like(s, y), np.full_like(s, 1.5)], -1) for y in (4.0, 14.0)]
+                          + [np.stack([np.full_like(s, x), s, np.full_like(s, 1.5)], -1) for x in (4.0, 14.0)])
+    hidden = _blocked_everywhere("paper_lab_plos", edge, ["a1"]).mean()
+    assert 0.05 < hidden < 0.5, hidden
