@@ -74,6 +74,10 @@ BAD = [
     (GOOD.replace("drone: dji_mini2", "drone: dji_mavic9"), r"drone: unknown drone 'dji_mavic9'"),
     (GOOD.replace("- hover: {duration_s: 0.6}", "- loop: {duration_s: 0.6}"), r"plan\[0\]: expected one of hover\|"),
     (GOOD.replace("noise: {ambient_db: 30,", "noise: {ambient_db: [30],"), r"noise\.ambient_db: expected a number"),
+    ("name: x\nsite: no_such_hall\ndrone: dji_mini2\nstart_m: [1, 1, 1]\nplan: [{hover: {duration_s: 1}}]\n",
+     r"site: unknown site 'no_such_hall'"),
+    (GOOD.split("plan:")[0] + "plan: 5\n", r"plan: expected a list of mappings, got 5"),
+    (GOOD.replace("speed_m_s: 1.0}", "speed_m_s: -1.0}"), r"plan\[1\]\.horizontal\.speed_m_s: expected a number > 0"),
 ]
 
 
