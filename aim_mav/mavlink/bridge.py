@@ -157,6 +157,8 @@ class _Output:
         self.lock = threading.Lock()
         self.peer_system: int | None = None
         self.peer_component: int | None = None
+        self.peer_is_autopilot = False
+        self.ts_pending: dict[int, int] = {}
         self.last_hb_mono = -math.inf
         self.peer_alive = False
         self.origin_reported = False
@@ -270,7 +272,6 @@ class Bridge:
         self._events: list[str] = []
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._ts_pending: dict[int, int] = {}
 
     def _setup_signing(self, mav: Any) -> None:
         mav.signing.secret_key = self.signing_key
@@ -320,10 +321,10 @@ class Bridge:
             for o in outputs:
                 if o.transport.send(buf):
                     n += 1
-            if n and self._tlog is not None:
-                self._tlog.write(buf)
-        if n:
-            self._sent[msg.get_type()] += 1
+            if n:
+                self._sent[msg.get_type()] += 1
+                if self._tlog is not None:
+                    self._tlog.write(buf)
         return n
 
     def send_message(self, msg: Any, *, role: Literal["autopilot", "gcs", "all"] = "autopilot") -> int:
@@ -339,9 +340,10 @@ class Bridge:
         self._send(statustext(text, severity=severity), self._outputs)
 
     def _ready(self, o: _Output) -> bool:
+        """A live peer, and (with an origin configured) an autopilot that acknowledged it."""
         if not o.peer_alive:
             return False
-        if self.wait_for_origin and not o.origin_reported:
+        if self.wait_for_origin and o.peer_is_autopilot and not o.origin_reported:
             return False
         return True
 
@@ -471,13 +473,14 @@ class Bridge:
             return  # our own echo (a shared UDP bus)
         now = time.monotonic()
         if t == "HEARTBEAT":
+            # the peer of an output is its autopilot; a GCS (or anything else) only until an
+            # autopilot speaks up, and never replacing a live autopilot
             is_autopilot = msg.autopilot != m.MAV_AUTOPILOT_INVALID
-            if is_autopilot or o.peer_system is None or not o.peer_alive:
-                if is_autopilot and (o.peer_system, o.peer_component) != (src, comp):
-                    o.peer_system, o.peer_component = src, comp
-                elif o.peer_system is None:
-                    o.peer_system, o.peer_component = src, comp
-            if src == o.peer_system:
+            if o.peer_system is None or not o.peer_alive or (is_autopilot and not o.peer_is_autopilot):
+                if (o.peer_system, o.peer_component) != (src, comp):
+                    o.peer_system, o.peer_component, o.peer_is_autopilot = src, comp, is_autopilot
+                    o.origin_reported = False
+            if (src, comp) == (o.peer_system, o.peer_component):
                 if not o.peer_alive:
                     o.peer_alive = True
                     o.next_origin_mono = 0.0
@@ -504,7 +507,7 @@ class Bridge:
             if msg.tc1 == 0:
                 self._send(m.MAVLink_timesync_message(tc1=self.clock.now_ns(), ts1=msg.ts1), [o])
             else:
-                sent_ns = self._ts_pending.pop(msg.ts1, None)
+                sent_ns = o.ts_pending.pop(msg.ts1, None)
                 if sent_ns is not None:
                     now_ns = self.clock.now_ns()
                     o.ts_rtt_ms = (now_ns - msg.ts1) * 1e-6
@@ -552,7 +555,8 @@ class Bridge:
         if not (o.wants_nav and o.peer_alive):
             return
         target = self.target_system if self.target_system is not None else o.peer_system
-        if self.origin is not None and not o.origin_reported and now >= o.next_origin_mono and target is not None:
+        if (self.origin is not None and o.peer_is_autopilot and not o.origin_reported and now >= o.next_origin_mono
+                and target is not None):
             o.next_origin_mono = now + self.origin_retry_s
             lat = int(round(self.origin.lat_deg * 1e7))
             lon = int(round(self.origin.lon_deg * 1e7))
@@ -566,9 +570,9 @@ class Bridge:
         if now >= o.next_ts_mono:
             o.next_ts_mono = now + self.timesync_interval_s
             ts1 = self.clock.now_ns()
-            self._ts_pending[ts1] = ts1
-            if len(self._ts_pending) > 32:
-                self._ts_pending.pop(next(iter(self._ts_pending)))
+            o.ts_pending[ts1] = ts1
+            if len(o.ts_pending) > 32:
+                o.ts_pending.pop(next(iter(o.ts_pending)))
             self._send(m.MAVLink_timesync_message(tc1=0, ts1=ts1), [o])
 
     # -- status ------------------------------------------------------------------------------

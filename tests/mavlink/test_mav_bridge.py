@@ -271,3 +271,21 @@ def test_mavlink_stage_imports_no_other_stage():
             if isinstance(node, ast.ImportFrom) and node.module == "pymavlink" and any(a.name == "mavutil" for a in node.names):
                 bad.append(f"{f.name}: pymavlink.mavutil")
     assert not bad
+
+
+def test_a_gcs_peer_needs_no_origin(origin, estimates):
+    qgc = Listener()
+    try:
+        with Bridge([qgc.url], flavor="ardupilot", origin=origin, clock=SimulatedClock(), origin_retry_s=0.1) as br:
+            qgc.wait_for("HEARTBEAT")            # (a udpin endpoint learns where we are from our first frame)
+            qgc.heartbeat()
+            assert br.wait_ready(3.0)            # a GCS never reports an origin: not waited for
+            e = next(iter(estimates()))
+            assert br.publish(e).sent
+            got = qgc.pump(0.4)
+            st = br.status().outputs[0]
+    finally:
+        qgc.close()
+    assert st.peer_system == 255 and not st.origin_reported
+    assert not [x for x in got if x.get_type() in ("SET_GPS_GLOBAL_ORIGIN", "SET_HOME_POSITION")]
+    assert [x for x in got if x.get_type() == "VISION_POSITION_ESTIMATE"]
