@@ -39,7 +39,7 @@ from aim_mav.sim.acoustics import (
 from aim_mav.sim.flight import FlightParams, FlightState, Segment, fly, plan_duration_s
 from aim_mav.sim.frames import RotorLayout, mix, rotor_layout
 from aim_mav.sim.propagation import Trajectory, leg_detour, maekawa_db, propagate
-from aim_mav.sim.render import RenderResult, render, render_audio
+from aim_mav.sim.render import RenderResult, check_geometry, render, render_audio
 from aim_mav.sim.scenario import Interferer, NoiseSpec, Scenario, load_scenario
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "load_scenario",
     "render",
     "render_audio",
+    "check_geometry",
     "RenderResult",
     "Segment",
     "FlightParams",
