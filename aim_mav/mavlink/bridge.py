@@ -272,6 +272,7 @@ class Bridge:
         self._events: list[str] = []
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
+        self._next_lost_check_mono = 0.0
 
     def _setup_signing(self, mav: Any) -> None:
         mav.signing.secret_key = self.signing_key
@@ -410,9 +411,9 @@ class Bridge:
             rc = (e.reset_counter + self._resets) % 256
             msgs = encode_estimate(e, time_usec=usec, reset_counter=rc, flavor=self.flavor,
                                    messages=self.messages, origin=self.origin)
-        n = 0
-        for msg in msgs:
-            n = max(n, self._send(msg, targets))
+            n = 0
+            for msg in msgs:  # still under the state lock: time_usec goes out in order
+                n = max(n, self._send(msg, targets))
         return PublishResult(n > 0, "sent" if n else "write failed", usec, n, rc)
 
     def _drop(self, reason: str) -> PublishResult:
@@ -540,6 +541,11 @@ class Bridge:
     def _periodic(self, o: _Output) -> None:
         m = mavlink()
         now = time.monotonic()
+        if o is self._outputs[0] and now >= self._next_lost_check_mono:
+            # a tracker that stops publishing altogether still gets its track declared lost
+            self._next_lost_check_mono = now + 0.1
+            with self._state_lock:
+                self._check_lost(self.clock.peek_s())
         if o.transport.reconnects != o.seen_reconnects:
             o.seen_reconnects = o.transport.reconnects
             self._peer_reset(o, f"reconnected {o.spec.url}")

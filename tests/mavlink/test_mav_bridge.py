@@ -289,3 +289,15 @@ def test_a_gcs_peer_needs_no_origin(origin, estimates):
     assert st.peer_system == 255 and not st.origin_reported
     assert not [x for x in got if x.get_type() in ("SET_GPS_GLOBAL_ORIGIN", "SET_HOME_POSITION")]
     assert [x for x in got if x.get_type() == "VISION_POSITION_ESTIMATE"]
+
+
+def test_lost_when_the_tracker_goes_silent_on_a_live_clock(origin, estimates):
+    with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot") as ap:
+        with Bridge([ap.connect_url], flavor="ardupilot", origin=origin, lost_timeout_s=0.3) as br:
+            assert br.wait_ready(3.0)
+            assert br.publish(next(iter(estimates()))).sent
+            time.sleep(0.6)   # no publish at all
+            ev = [e for e in br.status().events if e.startswith("aim-mav:")]
+        time.sleep(0.05)
+    assert ev == ["aim-mav: track 1 acquired", "aim-mav: track 1 lost"]
+    assert "aim-mav: track 1 lost" in ap.report().statustexts
