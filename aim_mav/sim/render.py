@@ -18,6 +18,7 @@ import os
 import shutil
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,6 @@ __all__ = ["render", "render_audio", "check_geometry", "RenderResult", "LEAD_S",
 LEAD_S = 0.3          # source rendered from -LEAD_S: covers paths up to ~100 m
 TRUTH_RATE_HZ = 100.0
 
-from dataclasses import dataclass  # noqa: E402
 
 
 @dataclass(frozen=True, eq=False)

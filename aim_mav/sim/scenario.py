@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from aim_mav.config import DroneProfile, Node, Site, load_drone, load_yaml, resolve_named, site_from_node
 from aim_mav.config import load_site as _load_site
@@ -306,6 +305,3 @@ def _load_site_ref(ref: str, relative_to: Path, node: Node) -> Site:
     path = resolve_named(ref, "sites", relative_to=relative_to, source=node.source, key="site")
     return _load_site(path)
 
-
-def dump_yaml(data: Mapping) -> str:  # pragma: no cover - small helper for tools
-    return yaml.safe_dump(dict(data), sort_keys=False)
