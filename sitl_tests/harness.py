@@ -73,24 +73,27 @@ def request_interval(bridge: Bridge, msg_id: int, rate_hz: float, target: int = 
 
 def stream_truth(bridge: Bridge, seen: Seen, rng: np.random.Generator, *, duration_s: float, sigma_m: float = 0.03,
                  sent: deque | None = None) -> None:
-    """Publish SITL truth + noise at 30 Hz of wall time for ``duration_s``."""
+    """Publish SITL truth + noise at 30 Hz of wall time for ``duration_s``.
+
+    Velocity is the finite difference of the (noise-free) truth over the last ~0.3 s.
+    """
     t0 = time.monotonic()
     next_t = t0
     cov = np.diag([sigma_m**2] * 3 + [0.1**2] * 3)
-    last = None
+    history: deque = deque(maxlen=10)
     while time.monotonic() - t0 < duration_s:
         with seen.lock:
-            truth = seen.truth_enu or (0.0, 0.0, 0.0)
+            truth = np.array(seen.truth_enu or (0.0, 0.0, 0.0))
         now = time.monotonic()
-        p = np.array(truth) + rng.normal(0.0, sigma_m, 3)
-        v = (p - last[1]) / (now - last[0]) if last else np.zeros(3)
-        last = (now, p)
-        e = Estimate(t_s=now - t0, position_m=tuple(float(x) for x in p), velocity_m_s=(0.0, 0.0, 0.0),
+        history.append((now, truth))
+        (ta, pa), (tb, pb) = history[0], history[-1]
+        vel = (pb - pa) / (tb - ta) if tb > ta else np.zeros(3)
+        p = truth + rng.normal(0.0, sigma_m, 3)
+        e = Estimate(t_s=now - t0, position_m=tuple(float(x) for x in p), velocity_m_s=tuple(float(x) for x in vel),
                      covariance=cov, motion="hover", los=True, quality=0.9)
         r = bridge.publish(e)
         if r.sent and sent is not None:
             sent.append((now, *enu_to_ned(e.position_m)))
-        _ = v
         next_t += 1 / 30
         time.sleep(max(0.0, next_t - time.monotonic()))
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import os
+import struct
 import time
 from collections import deque
 
@@ -38,8 +38,6 @@ def test_px4_ekf2_uses_external_vision(px4_sitl, tmp_path, rng):
             for k, v in params.items():
                 ptype = m.MAV_PARAM_TYPE_INT32 if float(v).is_integer() else m.MAV_PARAM_TYPE_REAL32
                 if ptype == m.MAV_PARAM_TYPE_INT32:   # PX4 sends int params bit-cast in the float field
-                    import struct
-
                     value = struct.unpack("<f", struct.pack("<i", int(v)))[0]
                 else:
                     value = float(v)
@@ -54,4 +52,3 @@ def test_px4_ekf2_uses_external_vision(px4_sitl, tmp_path, rng):
         stop(proc)
     assert flags and flags[-1] & ESTIMATOR_POS_HORIZ_REL, [hex(f) for f in flags[-5:]]
     assert err < 0.5, f"LOCAL_POSITION_NED {err:.2f} m from what we sent"
-    _ = os

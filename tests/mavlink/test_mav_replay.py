@@ -99,3 +99,30 @@ def test_replay_realtime_paces_the_stream(recording, tmp_path, rng, truth):
     assert wall >= 0.95                      # 30 estimates at recording pace
     assert r.n_accepted == 60 and r.n_rejected == 0
     assert 25.0 < r.rates_hz["VISION_POSITION_ESTIMATE"] < 35.0
+
+
+def test_mock_autopilot_process_and_replay_end_to_end(recording, tmp_path):
+    """The two verbs as users run them: a mock-autopilot process, replay pointed at it."""
+    import json
+    import socket
+    import subprocess
+    import sys
+
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    report = tmp_path / "report.json"
+    p = subprocess.Popen([sys.executable, "-m", "aim_mav.cli", "mock-autopilot", "--listen", f"udpin:127.0.0.1:{port}",
+                          "--flavor", "px4", "--duration-s", "6", "--report", str(report)],
+                         stdout=subprocess.PIPE, text=True)
+    try:
+        assert "listening on" in p.stdout.readline()
+        assert main(["replay", str(recording), "--mavlink", f"udpout:127.0.0.1:{port}", "--flavor", "px4",
+                     "--wait-s", "4"]) == 0
+        out, _ = p.communicate(timeout=20)
+    finally:
+        p.kill()
+    d = json.loads(report.read_text())
+    assert d["accepted"] == {"ODOMETRY": 300} and d["n_rejected"] == 0 and d["rate_window_ok"]
+    assert "accepted 300, rejected 0" in out
