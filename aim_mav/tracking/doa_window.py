@@ -23,10 +23,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
-from aim_mav.tracking.geometry import az_el_from_unit, tangent_basis, unit_from_az_el
-from aim_mav.tracking.iqr import circular_mean, iqr_inliers
+from aim_mav.tracking.geometry import tangent_basis
+from aim_mav.tracking.iqr import iqr_inliers, wrap_pi
 
 __all__ = ["DoaWindowStats", "DoaHistory"]
 
@@ -56,6 +58,8 @@ class DoaHistory:
         self.q = np.zeros(capacity)
         self.sharp = np.full(capacity, np.nan)
         self.level = np.full(capacity, np.nan)
+        self.valid = np.zeros(capacity, dtype=bool)
+        self.fences: tuple | None = None
         self.n = 0
         self.i = 0
 
@@ -63,6 +67,7 @@ class DoaHistory:
         k = self.i
         self.t[k] = t_s
         self.u[k] = u_array if u_array is not None else np.nan
+        self.valid[k] = u_array is not None
         self.q[k] = quality if np.isfinite(quality) else 0.0
         self.sharp[k] = sharpness
         self.level[k] = level_db
@@ -71,28 +76,35 @@ class DoaHistory:
 
     def last(self, window_s: float, t_now_s: float) -> np.ndarray:
         """Indices (chronological) of the valid samples with t > t_now - window."""
-        if self.n == 0:
+        n = self.n
+        if n == 0:
             return np.zeros(0, dtype=int)
-        idx = (self.i - 1 - np.arange(self.n)) % self.cap
-        idx = idx[::-1]
-        t = self.t[idx]
-        ok = (t > t_now_s - window_s - 1e-9) & np.isfinite(self.u[idx, 0])
+        idx = (self.i - n + np.arange(n)) % self.cap
+        ok = (self.t[idx] > t_now_s - window_s - 1e-9) & self.valid[idx]
         return idx[ok]
 
     def stats(self, window_s: float, t_now_s: float, sigma_xy: float, *, iqr_k: float = 1.5,
               min_samples: int = 5) -> DoaWindowStats | None:
         idx = self.last(window_s, t_now_s)
-        if idx.size < min_samples:
+        nk0 = idx.size
+        if nk0 < min_samples:
+            self.fences = None
             return None
         u = self.u[idx]
         t = self.t[idx]
-        az, el = az_el_from_unit(u)
-        sin_el0 = max(float(np.median(np.sin(el))), 0.1)
-        cos_el0 = max(float(np.median(np.cos(el))), 0.1)
-        keep = iqr_inliers(az, k=iqr_k, circular=True, min_iqr=1.35 * sigma_xy / cos_el0) & iqr_inliers(
-            el, k=iqr_k, min_iqr=1.35 * sigma_xy / sin_el0)
+        az = np.arctan2(u[:, 1], u[:, 0])
+        el = np.arcsin(np.clip(u[:, 2], -1.0, 1.0))
+        sin_el0 = max(float(np.abs(u[:, 2]).mean()), 0.1)
+        cos_el0 = max(float(np.sqrt(1.0 - min(sin_el0, 1.0) ** 2)), 0.1)
+        min_az, min_el = 1.35 * sigma_xy / cos_el0, 1.35 * sigma_xy / sin_el0
+        keep = iqr_inliers(az, k=iqr_k, circular=True, min_iqr=min_az) & iqr_inliers(el, k=iqr_k, min_iqr=min_el)
         if keep.sum() < max(3, min_samples // 2):
             keep = np.ones_like(keep)
+        # fences for the next sample (widened x2), used by is_inlier
+        ref_az = math.atan2(float(np.sin(az[keep]).sum()), float(np.cos(az[keep]).sum()))
+        daz = wrap_pi(az[keep] - ref_az)
+        self.fences = (ref_az, float(daz.min()), float(daz.max()), float(el[keep].min()), float(el[keep].max()),
+                       min_az, min_el)
         uk, tk = u[keep], t[keep]
         m = uk.mean(0)
         m /= np.linalg.norm(m)
@@ -101,52 +113,53 @@ class DoaHistory:
         sin_el = max(abs(float(m[2])), 0.1)
         sig = np.array([sigma_xy, sigma_xy / sin_el])
         tc = tk - tk.mean()
-        stt = float((tc**2).sum())
+        stt = float(tc @ tc)
         xm = x.mean(0)
-        if stt > 0:
-            slope = (tc[:, None] * (x - xm)).sum(0) / stt
-        else:
-            slope = np.zeros(2)
-        resid = x - xm - tc[:, None] * slope
+        xc = x - xm
+        slope = (tc @ xc) / stt if stt > 0 else np.zeros(2)
+        resid = xc - tc[:, None] * slope
         nk = x.shape[0]
         dof = max(nk - 2, 1)
         resid_rms = np.sqrt((resid**2).sum(0) / dof)
         resid_ratio = float(np.sqrt(np.mean((resid_rms / sig) ** 2)))
         noise = np.maximum(sig, resid_rms)
-        se = noise / np.sqrt(stt) if stt > 0 else np.full(2, np.inf)
+        se = noise / math.sqrt(stt) if stt > 0 else np.full(2, np.inf)
         chi2 = float(((slope / se) ** 2).sum())
-        spread = float(np.sqrt(((x - xm) ** 2).sum(1).mean()))
-        spread_az = float(np.sqrt(((x[:, 0] - xm[0]) ** 2).mean()))
+        spread = float(np.sqrt((xc**2).sum(1).mean()))
+        spread_az = float(np.sqrt((xc[:, 0] ** 2).mean()))
         # IQR-smoothed direction at the end of the window: mean of the last few inliers
         tail = max(3, min(7, nk))
-        az_s = circular_mean(az[keep][-tail:])
-        el_s = float(np.mean(el[keep][-tail:]))
+        ut = uk[-tail:].mean(0)
         lev = self.level[idx]
         lev = lev[np.isfinite(lev)]
         sh = self.sharp[idx]
         sh = sh[np.isfinite(sh)]
         return DoaWindowStats(
             n=int(nk),
-            rate_rad_s=float(np.linalg.norm(slope)),
+            rate_rad_s=float(math.hypot(slope[0], slope[1])),
             chi2_rate=chi2,
             resid_ratio=resid_ratio,
             spread_rad=spread,
             spread_az_rad=spread_az,
-            outlier_frac=float(1.0 - keep.mean()),
+            outlier_frac=float(1.0 - nk / nk0),
             mean_quality=float(self.q[idx].mean()),
             mean_sharpness=float(sh.mean()) if sh.size else float("nan"),
             median_level_db=float(np.median(lev)) if lev.size else float("nan"),
-            smoothed_unit=unit_from_az_el(az_s, el_s),
+            smoothed_unit=ut / np.linalg.norm(ut),
         )
 
-    def is_inlier(self, u_array: np.ndarray, window_s: float, t_now_s: float, sigma_xy: float, *,
-                  k: float = 3.0) -> bool:
-        """Is a new DoA inside the IQR fences (widened by ``k``) of the recent window?"""
-        idx = self.last(window_s, t_now_s)
-        if idx.size < 5:
+    def is_inlier(self, u_array: np.ndarray, *, widen: float = 2.0) -> bool:
+        """Is a new DoA inside the fences of the last window (``stats``), widened by ``widen``
+        times the window's inlier range (floored by the expected noise)?  True while there
+        is no window yet."""
+        f = self.fences
+        if f is None:
             return True
-        az, el = az_el_from_unit(np.vstack([self.u[idx], u_array[None, :]]))
-        s_el = max(float(np.median(np.sin(el))), 0.1)
-        c_el = max(float(np.median(np.cos(el))), 0.1)
-        return bool(iqr_inliers(az, k=k, circular=True, min_iqr=1.35 * sigma_xy / c_el)[-1]
-                    and iqr_inliers(el, k=k, min_iqr=1.35 * sigma_xy / s_el)[-1])
+        ref_az, dmin, dmax, emin, emax, min_az, min_el = f
+        az = math.atan2(float(u_array[1]), float(u_array[0]))
+        el = math.asin(max(-1.0, min(1.0, float(u_array[2]))))
+        d = float(wrap_pi(az - ref_az))
+        span_az = max(dmax - dmin, 2.0 * min_az)
+        span_el = max(emax - emin, 2.0 * min_el)
+        return (dmin - widen * span_az <= d <= dmax + widen * span_az) and (
+            emin - widen * span_el <= el <= emax + widen * span_el)

@@ -12,6 +12,8 @@ window (what the online tracker sees).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from aim_mav.tracking.errors import TrackingError
@@ -43,17 +45,32 @@ def iqr_inliers(values: np.ndarray, *, k: float = 1.5, circular: bool = False, m
     """
     x = np.asarray(values, dtype=float)
     finite = np.isfinite(x)
-    if finite.sum() < 4:
+    nf = int(finite.sum())
+    if nf < 4:
         return finite
     if circular:
-        ref = circular_mean(x[finite])
-        d = np.where(finite, wrap_pi(x - ref), np.nan)
+        xf = x[finite] if nf < x.size else x
+        ref = math.atan2(float(np.sin(xf).sum()), float(np.cos(xf).sum()))
+        d = wrap_pi(x - ref)
     else:
         d = x
-    q1, q3 = np.nanpercentile(d, [25.0, 75.0])
+    q1, q3 = _quartiles(d[finite] if nf < x.size else d)
     iqr = max(q3 - q1, min_iqr)
     with np.errstate(invalid="ignore"):
         return finite & (d >= q1 - k * iqr) & (d <= q3 + k * iqr)
+
+
+def _quartiles(x: np.ndarray) -> tuple[float, float]:
+    """Q1, Q3 with linear interpolation (numpy's default percentile method), finite input."""
+    s = np.sort(x)
+    n = s.size
+    out = []
+    for q in (0.25, 0.75):
+        pos = q * (n - 1)
+        lo = int(pos)
+        hi = min(lo + 1, n - 1)
+        out.append(float(s[lo] + (s[hi] - s[lo]) * (pos - lo)))
+    return out[0], out[1]
 
 
 def iqr_mean(values: np.ndarray, *, k: float = 1.5, circular: bool = False) -> float:

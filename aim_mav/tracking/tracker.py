@@ -116,7 +116,7 @@ class TrackerConfig:
     silence_lost_s: float = 2.0
     tracking_hold_s: float = 0.5           # "tracking" while a LoS bearing was used this recently
     zupt_sigma_m_s: float = 0.08
-    level_sigma_m_s: float = 0.08          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
+    level_sigma_m_s: float = 0.15          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
     q_still: float = 0.05                  # white-acceleration densities, m^2/s^3
     q_horizontal: float = 1.5
     q_vertical: float = 0.6
@@ -125,6 +125,7 @@ class TrackerConfig:
     speed_sigma_m_s: float = 0.25          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
     altitude_sigma_m: float = 0.1
     route_sigma_m: float = 0.3
+    hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
     history_s: float = 3.2
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -257,6 +258,9 @@ class Tracker:
         self._s_recent: deque[float] = deque(maxlen=5)
         self._gamma = 0.0
         self._single_run = 0
+        self._alt: AimFilter | None = None
+        self._nis = [0.0, 0.0]
+        self._leg_spawned = False
 
     # ================================================================== public
     def update(self, t_s: float, observations: Sequence[Observation]) -> Estimate | None:
@@ -272,7 +276,7 @@ class Tracker:
             u = self._doa_unit(ob)
             inlier = True
             if u is not None:
-                inlier = st.hist.is_inlier(u, self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
+                inlier = st.hist.is_inlier(u)
                 q = ob.doa.quality if ob.doa is not None else 0.0
                 st.hist.push(t_h, u, q, ob.doa.sharpness if ob.doa else float("nan"), ob.level_db)
                 st.n_seen += 1
@@ -280,7 +284,10 @@ class Tracker:
             nlos = st.nlos.update(stats_n) if u is not None else st.nlos.nlos
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
-            stats_m = st.hist.stats(self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
+            if self._motion_cfg.window_s == self.cfg.nlos.window_s:
+                stats_m = stats_n
+            else:
+                stats_m = st.hist.stats(self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
             per.append((st, ob, u if inlier else None, stats_m, nlos))
 
         # ---- 2. BPF and dynamics
@@ -597,11 +604,75 @@ class Tracker:
         return t_h - r_ref / self.c, ranges
 
     def _aim_step(self, t_h: float, per, motion: Motion, heard: bool, a_z: float, dt: float) -> Estimate:
+        """One update of the default filter, plus the radial-sign hypothesis of one-array legs.
+
+        With a single array in LoS, a horizontal leg's velocity along the line of sight is
+        observed only in magnitude (the acoustic speed) and, weakly, through the elevation
+        change: its sign is ambiguous. When such a leg has gathered speed, a second filter
+        with the radial velocity mirrored is run beside the first; the accumulated
+        normalised innovation (bearing NIS) decides, and if the mirror wins the estimate
+        jumps (``reset_counter``).
+        """
         cfg = self.cfg
         f = self._filter
         assert f is not None
         t_e, ranges = self._emission_epoch(t_h, f.position, per)
         t_e = max(t_e, f.t_s + 1e-4)
+        n_los = sum(1 for st, ob, u, sm, nlos in per if u is not None and not nlos)
+        # ---- radial-sign hypothesis
+        if motion != "horizontal":
+            self._leg_spawned = False
+            if self._alt is not None:
+                self._resolve_alt(force=True)
+        elif (self._alt is None and not self._leg_spawned and n_los == 1 and len(self.arrays) == 1
+              and float(np.hypot(*f.velocity[:2])) > 0.5):
+            self._leg_spawned = True
+            self._alt = self._mirror(f, per)
+            self._nis = [0.0, 0.0]
+        used_los, nis = self._filter_update(f, t_h, t_e, ranges, per, motion, heard, count=True)
+        if self._alt is not None:
+            _, nis_alt = self._filter_update(self._alt, t_h, t_e, ranges, per, motion, heard, count=False)
+            self._nis[0] += nis
+            self._nis[1] += nis_alt
+            self._resolve_alt(force=False)
+            f = self._filter
+        if used_los:
+            self._nlos_count = 0
+            self._last_los_t = t_h
+        # ---- divergence: LoS bearings consistently gated out -> re-acquire from scratch
+        if self._rejects >= cfg.reinit_after_rejects:
+            self._rejects = 0
+            self._notes.append(f"hold the track at t={t_h:.2f} s: LoS bearings rejected for "
+                               f"{cfg.reinit_after_rejects} windows, re-acquired")
+            self._reacquire_from(t_h, per, f)
+            f = self._filter
+        return self._estimate(t_e, f.position, f.velocity, f.P, motion, per, used_los)
+
+    def _mirror(self, f: AimFilter, per) -> AimFilter:
+        st = next(st for st, ob, u, sm, nlos in per if u is not None and not nlos)
+        r = f.position - st.pose.centre_m
+        r[2] = 0.0
+        n = float(np.linalg.norm(r))
+        x = f.x.copy()
+        if n > 1e-6:
+            r /= n
+            v = x[3:6]
+            x[3:6] = v - 2.0 * (v @ r) * r
+        alt = AimFilter(x, f.P, f.t_s)
+        return alt
+
+    def _resolve_alt(self, *, force: bool) -> None:
+        d = self._nis[1] - self._nis[0]
+        if not force and abs(d) < self.cfg.hypothesis_chi2:
+            return
+        if d < 0:              # the mirrored hypothesis explains the bearings better
+            self._filter = self._alt
+            self._resets += 1
+        self._alt = None
+
+    def _filter_update(self, f: AimFilter, t_h: float, t_e: float, ranges, per, motion: Motion, heard: bool, *,
+                       count: bool) -> tuple[bool, float]:
+        cfg = self.cfg
         if motion in ("hover", "yaw"):
             q_h, q_v = cfg.q_still, cfg.q_still
         elif motion == "horizontal":
@@ -619,6 +690,7 @@ class Tracker:
         # ---- bearings from LoS arrays
         used_los = False
         any_los_obs = False
+        nis_sum = 0.0
         for st, ob, u, sm, nlos in per:
             if u is None or nlos:
                 continue
@@ -627,23 +699,31 @@ class Tracker:
             dt_i = (t_h - r_i / self.c) - t_e
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
-            if f.mahalanobis2(z, h, rr, hx) > cfg.gate_chi2:
-                st.rejects += 1
+            nis = f.mahalanobis2(z, h, rr, hx)
+            nis_sum += min(nis, cfg.gate_chi2)
+            if nis > cfg.gate_chi2:
+                if count:
+                    st.rejects += 1
                 continue
-            st.rejects = 0
+            if count:
+                st.rejects = 0
             f.update_bearing(z, hx, h, rr)
             used_los = True
-        if any_los_obs and not used_los:
-            self._rejects += 1
-        elif used_los:
-            self._rejects = 0
+        if count:
+            if any_los_obs and not used_los:
+                self._rejects += 1
+            elif used_los:
+                self._rejects = 0
+        recent_los = used_los or (self._last_los_t is not None and t_h - self._last_los_t < 1.0)
         if not used_los:
             p = f.P
             p[:3, :3] += np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
             # NLoS bearings, heavily de-weighted and thinned, only when no array is in LoS
-            self._nlos_count += 1
+            if count:
+                self._nlos_count += 1
             if self._nlos_count >= cfg.nlos_update_every:
-                self._nlos_count = 0
+                if count:
+                    self._nlos_count = 0
                 for st, ob, u, sm, nlos in per:
                     if sm is None or not nlos:
                         continue
@@ -653,9 +733,6 @@ class Tracker:
                                                    cfg.nlos_bearing_sigma_rad)
                     if f.mahalanobis2(z, h, rr, hx) <= cfg.gate_chi2:
                         f.update_bearing(z, hx, h, rr)
-        else:
-            self._nlos_count = 0
-            self._last_los_t = t_h
 
         # ---- motion pseudo-measurements
         if heard:
@@ -663,21 +740,16 @@ class Tracker:
                 f.zero_velocity((0, 1, 2), cfg.zupt_sigma_m_s)
             elif motion == "horizontal":
                 f.zero_velocity((2,), cfg.level_sigma_m_s)
-                if self.speed.speed_m_s > 0.2:
+                # the acoustic speed fixes |v| but not its direction: without recent LoS
+                # bearings it would push the track along a wrong heading, so it waits
+                if self.speed.speed_m_s > 0.2 and recent_los:
                     f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.15 * self.speed.speed_m_s)
             elif motion == "vertical":
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- aids
         self._apply_aids(t_e, f)
-
-        # ---- divergence: LoS bearings consistently gated out -> re-acquire from scratch
-        if self._rejects >= cfg.reinit_after_rejects:
-            self._rejects = 0
-            self._notes.append(f"hold the track at t={t_h:.2f} s: LoS bearings rejected for "
-                               f"{cfg.reinit_after_rejects} windows, re-acquired")
-            self._reacquire_from(t_h, per, f)
-        return self._estimate(t_e, f.position, f.velocity, f.P, motion, per, used_los)
+        return used_los, nis_sum
 
     def _reacquire_from(self, t_h: float, per, f: AimFilter) -> None:
         """Keep the range, snap the position onto the current LoS bearing (a jump: reset_counter)."""

@@ -41,6 +41,7 @@ class Seg:
     dz_m: float = 0.0
     dpsi_deg: float = 0.0
     ramp_s: float = 1.0
+    turn_deg: float = 0.0     # horizontal: the path direction turns by this much along the leg (an arc)
 
 
 @dataclass
@@ -92,8 +93,27 @@ def build_truth(start_m: tuple[float, float, float], segs: list[Seg], *, yaw0_de
         acc = np.zeros((n, 3))
         yw = np.full(n, yaw)
         ya = np.zeros(n)
-        if sg.motion == "horizontal":
-            d = np.array([sg.move_m[0], sg.move_m[1], 0.0])
+        if sg.motion == "horizontal" and sg.turn_deg != 0.0:
+            # an arc: path length L = |move_m| (+ climb), the direction turns linearly with s
+            L = float(np.hypot(*sg.move_m))
+            s, v, a = _profile(tau, sg.duration_s, L, sg.ramp_s)
+            th0 = np.arctan2(sg.move_m[1], sg.move_m[0])
+            k = np.radians(sg.turn_deg) / L
+            th = th0 + k * s
+            dirs = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], 1)
+            ds = np.diff(np.r_[0.0, s])
+            pos = p + np.cumsum(dirs * ds[:, None], 0)
+            pos[:, 2] += sg.dz_m * s / L
+            vz = v * sg.dz_m / L
+            vel = v[:, None] * dirs
+            vel[:, 2] = vz
+            nrm = np.stack([-np.sin(th), np.cos(th), np.zeros_like(th)], 1)
+            acc = a[:, None] * dirs + (k * v**2)[:, None] * nrm
+            acc[:, 2] = a * sg.dz_m / L
+            p = pos[-1] + dirs[-1] * (L - s[-1]) if s[-1] < L else pos[-1]
+            p = p.copy()
+        elif sg.motion == "horizontal":
+            d = np.array([sg.move_m[0], sg.move_m[1], sg.dz_m])
             L = float(np.linalg.norm(d))
             s, v, a = _profile(tau, sg.duration_s, L, sg.ramp_s)
             e = d / L
@@ -281,4 +301,18 @@ def square_flight(side_m: float = 10.0, *, start=(1.0, 1.0, 0.3), height_m: floa
             segs += [Seg("yaw", 2.0, dpsi_deg=90.0), Seg("hover", 1.0)]
         segs += [Seg("horizontal", leg_s, move_m=d, ramp_s=1.2), Seg("hover", hover_s)]
     segs += [Seg("vertical", climb_s, dz_m=-(height_m - start[2]) * 0.6, ramp_s=1.0), Seg("hover", 1.0)]
+    return build_truth(start, segs)
+
+
+def climbing_turning_flight(*, start=(2.0, 2.0, 0.3)) -> Truth:
+    """Flights Table 1 does not cover: a leg that climbs while moving, an arc (turn while
+    moving), a leg that descends while moving, then back."""
+    segs = [
+        Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.0, ramp_s=1.0), Seg("hover", 1.5),
+        Seg("horizontal", 7.0, move_m=(7.0, 0.0), dz_m=1.0, ramp_s=1.2), Seg("hover", 1.5),
+        Seg("horizontal", 9.0, move_m=(0.0, 7.0), turn_deg=90.0, ramp_s=1.2), Seg("hover", 1.5),
+        Seg("horizontal", 7.0, move_m=(-6.0, 0.0), dz_m=-0.8, ramp_s=1.2), Seg("hover", 1.5),
+        Seg("yaw", 2.0, dpsi_deg=-90.0), Seg("hover", 1.0),
+        Seg("horizontal", 6.0, move_m=(0.0, -5.0), ramp_s=1.2), Seg("hover", 1.5),
+    ]
     return build_truth(start, segs)
