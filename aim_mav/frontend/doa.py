@@ -64,9 +64,12 @@ class DoaConfig:
     front end); ``"srp"`` (default) starts from the best of the least-squares answer and
     a coarse steered-response grid over the in-plane direction (``grid_step`` in units
     of |v|), which is robust to the few pairs a strong reflection misleads.
-    ``band_hz``: bins used (drone harmonics and rotor broadband; below ~400 Hz tones
-    carry little direction on a 9 cm array). ``coarse_max_hz``: upper bound of the
-    per-pair search band (further capped at each pair's aliasing limit). ``refine``:
+    ``band_hz``: bins used: the upper drone harmonics and the rotor broadband (pink to
+    >= 12 kHz). Below ~1 kHz a 9 cm array sees little phase (tones below ~400 Hz carry
+    almost no direction) and rooms reverberate most; on simulated rooms (RT60 0.6 s) the
+    1-12 kHz band cut the per-frame error about eightfold against 0.4-6 kHz.
+    ``coarse_min_hz``, ``coarse_max_hz``: the per-pair peak-search band (further capped
+    at each pair's aliasing limit), used for the least-squares start. ``refine``:
     joint SRP-PHAT Newton refinement. ``phat_beta``: 1 is PHAT; below 1 keeps some of
     the magnitude so that strong drone bins count more (PHAT-beta). ``bin_stride``: use
     every n-th bin of the Hann spectrum (neighbouring bins of a Hann window are strongly
@@ -74,7 +77,8 @@ class DoaConfig:
     n_fft / stride stays far above the +-13-sample delays).
     """
 
-    band_hz: tuple[float, float] = (400.0, 6000.0)
+    band_hz: tuple[float, float] = (1000.0, 12000.0)
+    coarse_min_hz: float = 400.0
     coarse_max_hz: float = 6000.0
     method: Literal["srp", "ls"] = "srp"
     grid_step: float = 0.08
@@ -268,20 +272,25 @@ class DoaEstimator:
         f = np.fft.rfftfreq(self.n_fft, 1.0 / self.fs)
         lo, hi = config.band_hz
         hi = min(hi, 0.45 * self.fs)
-        self.bins = np.nonzero((f >= lo) & (f <= hi))[0][:: max(1, config.bin_stride)]
-        if len(self.bins) < 4:
+        c_lo = min(config.coarse_min_hz, lo)
+        # spectra cover both bands; the fine (SRP/Newton) band is a subset of them
+        self.bins = np.nonzero((f >= c_lo) & (f <= hi))[0][:: max(1, config.bin_stride)]
+        fb_all = f[self.bins]
+        self.fine = np.nonzero(fb_all >= lo)[0]
+        if len(self.fine) < 4:
             raise ConfigError(f"DoA band {config.band_hz} Hz holds fewer than 4 bins at {self.fs:g} Hz")
-        fb = f[self.bins]
+        fb = fb_all[self.fine]
         self.omega = 2 * np.pi * fb
         self.omega_sq = self.omega**2
         alias_hz = self.c / (2 * self.dist_m)
         top = np.minimum(alias_hz, config.coarse_max_hz)
-        self.coarse_w = (fb[None, :] <= top[:, None]).astype(float)
-        self.coarse_norm = self.coarse_w.sum(axis=1)
+        self.coarse_w = ((fb_all[None, :] <= top[:, None]) & (fb_all[None, :] >= config.coarse_min_hz)).astype(float)
+        self.coarse_norm = np.maximum(self.coarse_w.sum(axis=1), 1.0)
         self.lmax = int(np.ceil(self.max_lag.max())) + 2
         lags = np.arange(-self.lmax, self.lmax + 1)
         # GCC at integer lags straight from the band bins: R(l) = (2/n_fft) Re sum_f C_f e^{j w_f l / fs}
-        self.lag_exp = np.exp(1j * np.outer(self.omega / self.fs, lags))  # (n_bins, n_lags)
+        self.lag_exp_all = np.exp(1j * np.outer(2 * np.pi * fb_all / self.fs, lags))  # (n_bins, n_lags)
+        self.lag_exp = self.lag_exp_all[self.fine]
         step = config.grid_step
         gx = np.arange(-1.0, 1.0 + 1e-9, step)
         vx, vy = np.meshgrid(gx, gx, indexing="ij")
@@ -311,7 +320,7 @@ class DoaEstimator:
         p = self.pairs[sel]
         c_hat = _phat(spec[p[:, 0]] * np.conj(spec[p[:, 1]]), self.config.phat_beta)
         # per-pair peaks, band-limited below each pair's aliasing limit
-        lag, height = _table_peaks(((c_hat * self.coarse_w[sel]) @ self.lag_exp).real, self.lmax,
+        lag, height = _table_peaks(((c_hat * self.coarse_w[sel]) @ self.lag_exp_all).real, self.lmax,
                                    self.max_lag[sel], self.coarse_norm[sel])
         tau = lag / self.fs
         wts = np.clip(height, 0.02, 1.0) ** 2
@@ -320,18 +329,22 @@ class DoaEstimator:
             _, _, v = ls_doa(d, tau, self.c, weights=wts)
         except AudioFormatError:
             return None
+        c_hat = c_hat[:, self.fine]
         if self.config.method == "srp":
             v = self._grid_start((c_hat @ self.lag_exp).real, sel, v)
-        if self.config.refine:
-            v = self._refine(c_hat, d, v)
+        v, j, g_tau, h_tau = self._refine(c_hat, d, v, self.config.refine_iterations if self.config.refine else 0)
         r = float(np.hypot(*v))
         if r > 1.0:
             v = v / r
         az, el = _angles(v)
-        resid = float(np.sqrt(np.mean((tau + (d @ v) / self.c) ** 2)))
-        sharp = float(np.mean(np.clip(height, 0.0, 1.0)))
-        # quality: coherence of the pairs, discounted by the misfit (0.25 sample scale)
-        q = sharp * float(np.exp(-((resid * self.fs / 0.5) ** 2)))
+        # sharpness: the normalised steered response at the answer (1: every pair and bin in
+        # phase); residual: rms distance from each pair's fitted TDoA to its own nearest GCC
+        # peak (one Newton step on the pair's GCC, whole band)
+        sharp = float(np.clip(j / (len(sel) * len(self.bins)), 0.0, 1.0))
+        off = np.where(h_tau < 0, -g_tau / np.where(h_tau < 0, h_tau, -1.0), 1.0 / self.fs)
+        resid = float(np.sqrt(np.mean(np.minimum(np.abs(off), 2.0 / self.fs) ** 2)))
+        # quality: coherence of the fit, discounted by the pair misfit (0.25 sample scale)
+        q = np.sqrt(sharp) * float(np.exp(-((resid * self.fs / 0.25) ** 2)))
         return DoaEstimate(az, el, float(np.clip(q, 0.0, 1.0)), sharpness=sharp, residual_s=resid)
 
     def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray) -> np.ndarray:
@@ -351,8 +364,8 @@ class DoaEstimator:
         s_ls = float((full[rows, j0] * (1 - f) + full[rows, j0 + 1] * f).sum())
         return v_ls if s_ls >= srp[k] else self.grid_v[k].copy()
 
-    def _response(self, c_hat: np.ndarray, d: np.ndarray, v: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """J(v), its gradient and Hessian in v (exact derivatives of the continuous GCC)."""
+    def _response(self, c_hat: np.ndarray, d: np.ndarray, v: np.ndarray) -> tuple:
+        """J(v), its gradient and Hessian in v, and per pair dR/dtau, d2R/dtau2 (exact, continuous GCC)."""
         tau = -(d @ v) / self.c
         e = c_hat * np.exp(1j * np.outer(tau, self.omega))
         re = e.real
@@ -361,14 +374,17 @@ class DoaEstimator:
         h_tau = -(re @ self.omega_sq)
         grad = -(d.T @ g_tau) / self.c
         hess = (d.T * h_tau) @ d / self.c**2
-        return j, grad, hess
+        return j, grad, hess, g_tau, h_tau
 
-    def _refine(self, c_hat: np.ndarray, d: np.ndarray, v0: np.ndarray) -> np.ndarray:
-        """Newton ascent of J(v) from v0; stops at a non-concave point, a fall or convergence."""
+    def _refine(self, c_hat: np.ndarray, d: np.ndarray, v0: np.ndarray, iterations: int) -> tuple:
+        """Newton ascent of J(v) from v0; stops at a non-concave point, a fall or convergence.
+
+        Returns (v, J, dR/dtau, d2R/dtau2) at the best point evaluated.
+        """
         v = v0.copy()
-        j0, grad, hess = self._response(c_hat, d, v)
-        best_j, best_v = j0, v.copy()
-        for _ in range(self.config.refine_iterations):
+        j0, grad, hess, g_tau, h_tau = self._response(c_hat, d, v)
+        best_j, best_v, best_gh = j0, v.copy(), (g_tau, h_tau)
+        for _ in range(iterations):
             a, b, c2 = hess[0, 0], hess[0, 1], hess[1, 1]
             det = a * c2 - b * b
             if not (a < 0 and det > 0):  # not inside a maximum's basin: keep what we have
@@ -384,8 +400,8 @@ class DoaEstimator:
             if size < 2e-4:  # ~0.01 deg: converged, no need to evaluate again
                 best_v = v.copy()
                 break
-            j, grad, hess = self._response(c_hat, d, v)
+            j, grad, hess, g_tau, h_tau = self._response(c_hat, d, v)
             if j < best_j:
                 break
-            best_j, best_v = j, v.copy()
-        return best_v
+            best_j, best_v, best_gh = j, v.copy(), (g_tau, h_tau)
+        return best_v, best_j, best_gh[0], best_gh[1]

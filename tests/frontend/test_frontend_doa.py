@@ -112,3 +112,13 @@ def test_dead_microphone_is_left_out(six_mic_scenes):
     d = est.estimate(est.spectra(fr), live=live)
     assert synth.angle_error_deg(d.azimuth_rad, az) < 2.0
     assert abs(np.degrees(d.elevation_rad) - el) < 3.0
+
+
+def test_quality_separates_a_drone_from_uncorrelated_noise(six_mic_scenes, rng):
+    g, scenes = six_mic_scenes
+    est = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=2400)
+    d = est.estimate(est.spectra(scenes[0][2][:, :2400]))
+    n = est.estimate(est.spectra(rng.standard_normal((6, 2400))))
+    assert d.quality > 0.5 and n.quality < 0.1
+    assert d.sharpness > 0.5 and n.sharpness < 0.1
+    assert d.residual_s < 0.1 / FS < n.residual_s
