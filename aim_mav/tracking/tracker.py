@@ -116,15 +116,18 @@ class TrackerConfig:
     silence_lost_s: float = 2.0
     tracking_hold_s: float = 0.5           # "tracking" while a LoS bearing was used this recently
     zupt_sigma_m_s: float = 0.08
+    zupt_max_accel_m_s2: float = 0.15      # no ZUPT while the acoustic a_z says the drone accelerates
     level_sigma_m_s: float = 0.15          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
     q_still: float = 0.05                  # white-acceleration densities, m^2/s^3
     q_horizontal: float = 1.5
     q_vertical: float = 0.6
     q_coast_pos: float = 0.05              # extra position random walk (m^2/s) without LoS bearings
-    tilt_noise_floor: float = 0.0012       # of S / S_h - 1, subtracted before eq. 3's arccos
-    speed_sigma_m_s: float = 0.25          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
+    tilt_noise_floor: float = 0.0005       # of S / S_h - 1, subtracted before eq. 3's arccos
+    speed_sigma_m_s: float = 0.3          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
     altitude_sigma_m: float = 0.1
     route_sigma_m: float = 0.3
+    level_sigma_db: float = 3.0            # per-window level scatter, for the radial-sign evidence
+    yaw_max_speed_m_s: float = 0.4         # acoustic speed above which "yaw" is read as horizontal
     hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
     history_s: float = 3.2
@@ -261,6 +264,7 @@ class Tracker:
         self._alt: AimFilter | None = None
         self._nis = [0.0, 0.0]
         self._leg_spawned = False
+        self._lev0: list[float] | None = None
 
     # ================================================================== public
     def update(self, t_s: float, observations: Sequence[Observation]) -> Estimate | None:
@@ -313,7 +317,10 @@ class Tracker:
         ratio = s / self.calib.s_hover_hz2 if heard else float("nan")
         if heard:
             table1 = classify_table1(n_peaks, stable if stable is not None else True)
-            if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < 0.05):
+            # hover calibration: Table 1 hover, and once calibrated also no thrust excess (a
+            # slow climb far away keeps its DoA still but needs ~1-2 % more thrust)
+            vr = self._motion_cfg.vertical_ratio
+            if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < vr):
                 self.calib.add_hover(s)
             hint_ratio = ratio if self.calib.calibrated else None
             self._motion = self.classifier.update(n_peaks, stable, hint_ratio)
@@ -344,6 +351,10 @@ class Tracker:
             self._single_run += 1
             if self._single_run >= 5 and motion in ("hover", "vertical"):
                 self.speed.reset()
+        if (self.mode == "aim" and motion == "yaw" and self.speed.speed_m_s > self.cfg.yaw_max_speed_m_s):
+            # a yaw keeps S = S_h (no tilt); rotors split *and* the drone tilted long enough
+            # to gather speed: it is a horizontal leg whose DoA has not moved (yet)
+            motion = self._motion = self.classifier.motion = "horizontal"
         if motion == "yaw" and heard:
             split = (best.bpf.peaks_hz[-1] - best.bpf.peaks_hz[0]) if n_peaks >= 2 else 0.0
             self.yaw.step(yaw_accel_rad_s2(best.bpf, self.drone, self.calib.thrust_constant), split, dt)
@@ -629,11 +640,12 @@ class Tracker:
             self._leg_spawned = True
             self._alt = self._mirror(f, per)
             self._nis = [0.0, 0.0]
+            self._lev0 = None
         used_los, nis = self._filter_update(f, t_h, t_e, ranges, per, motion, heard, count=True)
         if self._alt is not None:
             _, nis_alt = self._filter_update(self._alt, t_h, t_e, ranges, per, motion, heard, count=False)
-            self._nis[0] += nis
-            self._nis[1] += nis_alt
+            self._nis[0] += nis + self._level_nis(f, per, 0)
+            self._nis[1] += nis_alt + self._level_nis(self._alt, per, 1)
             self._resolve_alt(force=False)
             f = self._filter
         if used_los:
@@ -647,6 +659,22 @@ class Tracker:
             self._reacquire_from(t_h, per, f)
             f = self._filter
         return self._estimate(t_e, f.position, f.velocity, f.P, motion, per, used_los)
+
+    def _level_nis(self, f: AimFilter, per, k: int) -> float:
+        """Spherical spreading as radial evidence: the level change since the hypothesis was
+        spawned against -20 log10(r / r0) of the hypothesis' own range (sigma ``level_sigma_db``)."""
+        for st, ob, u, sm, nlos in per:
+            if u is None or nlos or not np.isfinite(ob.level_db):
+                continue
+            r = float(np.linalg.norm(f.position - st.pose.centre_m))
+            if self._lev0 is None:
+                self._lev0 = [ob.level_db, r, r]
+                return 0.0
+            r0 = self._lev0[1 + k]
+            pred = -20.0 * math.log10(max(r, 0.1) / max(r0, 0.1))
+            d = (ob.level_db - self._lev0[0]) - pred
+            return min(d * d / self.cfg.level_sigma_db**2, self.cfg.gate_chi2)
+        return 0.0
 
     def _mirror(self, f: AimFilter, per) -> AimFilter:
         st = next(st for st, ob, u, sm, nlos in per if u is not None and not nlos)
@@ -736,14 +764,17 @@ class Tracker:
 
         # ---- motion pseudo-measurements
         if heard:
-            if motion in ("hover", "yaw"):
+            still_raw = self.classifier.raw in ("hover", "yaw")
+            if motion in ("hover", "yaw") and still_raw and abs(a_in) < cfg.zupt_max_accel_m_s2:
                 f.zero_velocity((0, 1, 2), cfg.zupt_sigma_m_s)
+            elif motion in ("hover", "yaw"):
+                pass   # the class is about to change (hysteresis) or the sound says it accelerates
             elif motion == "horizontal":
                 f.zero_velocity((2,), cfg.level_sigma_m_s)
                 # the acoustic speed fixes |v| but not its direction: without recent LoS
                 # bearings it would push the track along a wrong heading, so it waits
                 if self.speed.speed_m_s > 0.2 and recent_los:
-                    f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.15 * self.speed.speed_m_s)
+                    f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.25 * self.speed.speed_m_s)
             elif motion == "vertical":
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
