@@ -33,7 +33,7 @@ site:
   name: bench_room
   room: {min_m: [0, 0, 0], max_m: [12, 10, 4], reflection: {walls: 0.6, floor: 0.7, ceiling: 0.5}}
   arrays:
-    - {id: a1, geometry: respeaker_6mic, position_m: [1.0, 1.0, 0.8]}
+    - {id: a1, geometry: respeaker_6mic, position_m: [1.0, 1.0, 0.05]}
 drone: dji_mini2
 start_m: [3.0, 3.0, 0.0]
 duration_s: 60.0
@@ -53,6 +53,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--profile", action="store_true", help="print a cProfile of one render instead")
+    ap.add_argument("--more", action="store_true",
+                    help="also time the same flight with two shelves, and with 3 arrays (cost of obstacles, arrays)")
     args = ap.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from aim_mav.config import Node
@@ -68,21 +70,35 @@ def main() -> int:
         cProfile.runctx("render_audio(scn, seed=0)", globals(), locals(), "/tmp/bench_sim.prof")
         pstats.Stats("/tmp/bench_sim.prof").sort_stats("cumulative").print_stats(25)
         return 0
-    walls, cpus = [], []
-    for i in range(args.repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = render_audio(scn, seed=i)
-        walls.append(time.perf_counter() - t0)
-        cpus.append(time.process_time() - c0)
-    dur = res.duration_s
-    n_ch = sum(a.shape[0] for a in res.audio.values())
-    med, med_cpu = statistics.median(walls), statistics.median(cpus)
+    variants = [("bench_60s", scn)]
+    if args.more:
+        import dataclasses
+
+        from aim_mav.config import Box
+
+        shelves = (Box("s1", (5.0, 4.5, 0.0), (8.0, 5.0, 2.2)), Box("s2", (2.0, 1.6, 0.0), (3.0, 2.0, 2.2)))
+        site_obs = dataclasses.replace(scn.site, obstacles=shelves)
+        a0 = scn.site.arrays[0]
+        more = tuple(dataclasses.replace(a0, id=f"a{k}", position_m=p) for k, p in ((2, (11.0, 1.0, 0.05)), (3, (6.0, 9.0, 0.05))))
+        site_3 = dataclasses.replace(scn.site, arrays=(a0,) + more)
+        variants += [("+2 shelves", dataclasses.replace(scn, site=site_obs)), ("3 arrays", dataclasses.replace(scn, site=site_3))]
     print(f"{'scenario':<12} {'audio_s':>8} {'channels':>8} {'paths':>5} {'rate_hz':>7} {'wall_s(med)':>11} "
           f"{'audio_s/wall_s':>14} {'cpu_s(med)':>10} {'audio_s/cpu_s':>13} {'target':>6}")
-    print(f"{scn.name:<12} {dur:8.1f} {n_ch:8d} {paths:5d} {res.sample_rate_hz:7d} {med:11.2f} {dur / med:14.2f} "
-          f"{med_cpu:10.2f} {dur / med_cpu:13.2f} {'>= 4':>6}")
-    print(f"runs: wall {', '.join(f'{w:.2f}' for w in walls)} s; cpu {', '.join(f'{w:.2f}' for w in cpus)} s; "
-          f"threads: OMP={os.environ['OMP_NUM_THREADS']} OPENBLAS={os.environ['OPENBLAS_NUM_THREADS']}; "
+    for name, sc in variants:
+        walls, cpus = [], []
+        for i in range(args.repeat):
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = render_audio(sc, seed=i)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        dur = res.duration_s
+        n_ch = sum(a.shape[0] for a in res.audio.values())
+        med, med_cpu = statistics.median(walls), statistics.median(cpus)
+        target = ">= 4" if name == "bench_60s" else ""
+        print(f"{name:<12} {dur:8.1f} {n_ch:8d} {paths:5d} {res.sample_rate_hz:7d} {med:11.2f} {dur / med:14.2f} "
+              f"{med_cpu:10.2f} {dur / med_cpu:13.2f} {target:>6}")
+        print(f"  runs: wall {', '.join(f'{w:.2f}' for w in walls)} s; cpu {', '.join(f'{w:.2f}' for w in cpus)} s")
+    print(f"threads: OMP={os.environ['OMP_NUM_THREADS']} OPENBLAS={os.environ['OPENBLAS_NUM_THREADS']}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print("cpu_s is the process's CPU time: on a shared machine it is what one dedicated core would take.")
     return 0
