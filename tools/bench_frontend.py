@@ -127,12 +127,14 @@ def speed(n_frames: int) -> list[str]:
     g = load_geometry("respeaker_6mic")
     x = synth.render(rng, g.mics_m, synth.direction(40, 30) * 4.0, duration_s=n_frames * 0.05)
     fe = FrontEnd(g, sample_rate_hz=48000, speed_of_sound_m_s=343.0, drone=load_drone("dji_mini2"), units="pascal")
-    times = []
+    times, cpu = [], []
     for t, fr in iter_frames(x, 48000):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         fe.process(t, fr)
         times.append(time.perf_counter() - t0)
-    dts = [1e3 * np.median(times)]
+        cpu.append(time.thread_time() - c0)
+    dts = [1e3 * np.median(times), 1e3 * np.median(cpu)]
+    load = os.getloadavg()[0]
     parts = []
     sp = fe.doa.spectra(x[:, :2400])
     for fn in (lambda: fe.doa.spectra(x[:, :2400]), lambda: fe.doa.estimate(sp), lambda: fe.bpf.update(x[0, :2400])):
@@ -142,8 +144,9 @@ def speed(n_frames: int) -> list[str]:
             fn()
             tt.append(time.perf_counter() - t0)
         parts.append(1e3 * np.median(tt))
-    return [f"4. Speed: FrontEnd.process per 50 ms 6-channel window, median {dts[0]:.3f} ms over {len(times)} windows "
-            f"(spectra {parts[0]:.3f} ms, DoA {parts[1]:.3f} ms, BPF {parts[2]:.3f} ms)"]
+    return [f"4. Speed: FrontEnd.process per 50 ms 6-channel window (one thread), median {dts[0]:.3f} ms wall, "
+            f"{dts[1]:.3f} ms CPU over {len(times)} windows; machine load average {load:.1f} on {os.cpu_count()} cores",
+            f"   parts (wall medians): spectra {parts[0]:.3f} ms, DoA {parts[1]:.3f} ms, BPF {parts[2]:.3f} ms"]
 
 
 def main() -> None:

@@ -62,7 +62,7 @@ class BpfConfig:
     split_snr_db: float = 10.0
     odd_ratio: float = 0.25
     continuity_ratio: float = 0.5
-    pad_factor: int = 4
+    pad_factor: int = 2
 
 
 @dataclass(frozen=True)
@@ -77,28 +77,30 @@ class Peaks:
     lobe_hz: float            # Hann main-lobe half-width 2 / T
 
 
-def bpf_spectrum(x: np.ndarray, sample_rate_hz: float, *, pad_factor: int = 4) -> tuple[np.ndarray, float]:
+def bpf_spectrum(
+    x: np.ndarray, sample_rate_hz: float, *, pad_factor: int = 4, window: np.ndarray | None = None
+) -> tuple[np.ndarray, float]:
     """Power spectrum of a DC-free Hann-windowed mono signal: ``(P, bin_hz)``."""
     n = len(x)
     n_fft = sfft.next_fast_len(pad_factor * n, real=True)
-    w = np.hanning(n + 2)[1:-1]
+    w = np.hanning(n + 2)[1:-1] if window is None or len(window) != n else window
     p = np.abs(sfft.rfft((x - x.mean()) * w, n_fft)) ** 2
     return p, sample_rate_hz / n_fft
 
 
-def _floor(p: np.ndarray, bin_hz: float, lo_bin: int, hi_bin: int) -> np.ndarray:
-    """Mean noise power: 30th percentile over blocks of ~100 Hz / 0.49, interpolated.
+def _floor(p: np.ndarray, bin_hz: float, lo_bin: int, hi_bin: int, *, padded: bool = True) -> np.ndarray:
+    """Mean noise power: 30th percentile over blocks of ~100 Hz / 0.41, interpolated.
 
     For noise alone |X|^2 of independent bins is exponential (30th percentile = 0.357 of
-    the mean); the 4x zero-padded Hann bins are correlated and smoother, and their 30th
-    percentile is 0.49 of the mean (measured on white noise). The percentile ignores the
-    few bins that hold tones.
+    the mean); zero-padded Hann bins are correlated, and over ~20-bin blocks their 30th
+    percentile is 0.41 of the mean (measured on white noise, 2x and 4x padding). The
+    percentile ignores the few bins that hold tones.
     """
     width = max(8, int(round(100.0 / bin_hz)))
     n_blocks = max(1, (hi_bin - lo_bin) // width)
     blocks = p[lo_bin : lo_bin + n_blocks * width].reshape(n_blocks, width)
     kth = int(0.3 * (width - 1))
-    vals = np.partition(blocks, kth, axis=1)[:, kth] / 0.49
+    vals = np.partition(blocks, kth, axis=1)[:, kth] / (0.41 if padded else 0.357)
     centres = lo_bin + width * (np.arange(n_blocks) + 0.5)
     floor = np.interp(np.arange(len(p)), centres, vals)
     return np.maximum(floor, 1e-300)
@@ -108,7 +110,8 @@ def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_
     """Local maxima of ``p`` in [lo_hz, hi_hz] at least ``snr_db`` above the floor."""
     lo = max(1, int(lo_hz / bin_hz))
     hi = min(len(p) - 2, int(hi_hz / bin_hz) + 1)
-    floor = _floor(p, bin_hz, max(1, lo // 2), min(len(p), hi + 2))
+    padded = 2 * (len(p) - 1) >= 1.5 * n_window
+    floor = _floor(p, bin_hz, max(1, lo // 2), min(len(p), hi + 2), padded=padded)
     seg = p[lo:hi]
     left, mid, right = p[lo - 1 : hi - 1], seg, p[lo + 1 : hi + 1]
     z = mid / floor[lo:hi]
@@ -312,6 +315,7 @@ class BpfAnalyzer:
         self._prev_age = 0
         self.last_peaks: Peaks | None = None
         self.last_power: np.ndarray | None = None
+        self._window = np.zeros(0)
         self.last_n = 0
         self.last_band: tuple[int, int] | None = None
 
@@ -323,7 +327,9 @@ class BpfAnalyzer:
         """Append ``mono`` (one hop or frame of samples) and estimate over the frequency window."""
         buf = np.concatenate([self._buf, np.asarray(mono, float)])[-self.n_window :]
         self._buf = buf
-        p, bin_hz = bpf_spectrum(buf, self.fs, pad_factor=self.config.pad_factor)
+        if len(buf) != len(self._window):
+            self._window = np.hanning(len(buf) + 2)[1:-1]
+        p, bin_hz = bpf_spectrum(buf, self.fs, pad_factor=self.config.pad_factor, window=self._window)
         self.last_power, self.last_n = p, len(buf)
         lo, hi = self.search_hz
         peaks = find_peaks(p, bin_hz, len(buf), lo_hz=0.45 * lo, hi_hz=min(self.config.max_freq_hz, 0.45 * self.fs), snr_db=self.config.peak_snr_db)

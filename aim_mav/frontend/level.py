@@ -89,6 +89,7 @@ def band_level_db(
     band_hz: tuple[float, float] = (50.0, 8000.0),
     power: np.ndarray | None = None,
     n_samples: int = 0,
+    window: np.ndarray | None = None,
 ) -> float:
     """Band level of one channel in dB re ``p_ref`` (Parseval on the Hann spectrum).
 
@@ -102,7 +103,7 @@ def band_level_db(
         p = np.abs(sfft.rfft(x * w, n_fft)) ** 2
     else:
         n = n_samples
-        w = np.hanning(n + 2)[1:-1]
+        w = window if window is not None and len(window) == n else np.hanning(n + 2)[1:-1]
         p = power
         n_fft = 2 * (len(p) - 1)
     f = np.arange(len(p)) * sample_rate_hz / n_fft

@@ -4,7 +4,7 @@ Per 50 ms window (DESIGN.md "Front end"): input checks (non-finite samples, sile
 clipping, DC offset, dead microphones), GCC-PHAT DoA over the live pairs
 (:mod:`aim_mav.frontend.doa`), BPF families from a reference microphone with track
 continuity (:mod:`aim_mav.frontend.bpf`), and the band level and SNR
-(:mod:`aim_mav.frontend.level`).
+(:mod:`aim_mav.frontend.level`) over the BPF frequency window.
 
 Latency: the DoA uses the window itself (its centre is ``window_s / 2`` behind the
 newest sample, 25 ms at 50 ms). With ``bpf.window_s`` longer than the window the BPF
@@ -115,10 +115,9 @@ class FrontEnd:
         if chk.live.sum() >= 3:
             doa = self.doa.estimate(self.doa.spectra(x), live=chk.live)
         bpf: BpfEstimate = self.bpf.update(x[chk.reference])
-        if self.bpf.last_n == x.shape[1]:
-            level = band_level_db(None, self.fs, p_ref=self.p_ref, power=self.bpf.last_power, n_samples=self.bpf.last_n)
-        else:
-            level = band_level_db(x[chk.reference], self.fs, p_ref=self.p_ref)
+        # level over the BPF frequency window (its spectrum is already there)
+        level = band_level_db(None, self.fs, p_ref=self.p_ref, power=self.bpf.last_power, n_samples=self.bpf.last_n,
+                              window=self.bpf._window)
         snr = snr_db(self.bpf.last_peaks, bpf, self.bpf.last_band)
         penalty = 1.0
         for f, k in (("nan", 0.5), ("clipped", 0.5), ("short", 0.5), ("dead_mic", 0.8)):
