@@ -1,8 +1,12 @@
 """``aim-mav demo``: the whole job on the embedded default scenario, no hardware needed.
 
-Renders ``params/scenarios/default.yaml`` with the acoustic flight simulator into
-``OUT_DIR`` (default ``aim-demo/``) and summarises the recording: what was flown, how
-loud the drone is at each array, and where the files are.
+1. renders ``params/scenarios/default.yaml`` with the acoustic flight simulator into
+   ``OUT_DIR`` (default ``aim-demo/``) and summarises the recording;
+2. tracks it (front end + default filter) into ``OUT_DIR/track.csv`` and ``track.png``
+   and prints the error against the simulator's truth;
+3. streams the track over MAVLink to an in-process mock ArduPilot (or PX4) that applies the
+   autopilot's acceptance rules, writes ``OUT_DIR/demo.tlog`` and prints the verdict.
+   ``--gcs udpout:127.0.0.1:14550`` also shows the drone in QGroundControl (ADSB_VEHICLE).
 """
 
 from __future__ import annotations
@@ -21,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", default="aim-demo", metavar="OUT_DIR", help="output folder (default: aim-demo)")
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="scenario name or path (default: the embedded default)")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the render")
+    parser.add_argument("--flavor", choices=["ardupilot", "px4"], default="ardupilot", help="mock autopilot flavour")
+    parser.add_argument("--gcs", action="append", default=[], metavar="CONN",
+                        help="also send ADSB_VEHICLE markers here, e.g. udpout:127.0.0.1:14550 (QGroundControl)")
 
 
 def _progress(label: str):
@@ -73,4 +80,25 @@ def run(args: argparse.Namespace) -> int:
     print(file=sys.stderr)
     for line in summarise_recording(manifest):
         print(line)
+
+    from aim_mav.eval.metrics import error_stats
+    from aim_mav.formats import read_truth, write_track
+    from aim_mav.mavlink import stream_to_mock
+    from aim_mav.runtime.cmd_track import plot_track
+    from aim_mav.runtime.pipeline import track_recording, truth_errors_m
+
+    result = track_recording(manifest, progress=_progress("tracking"))
+    print(file=sys.stderr)
+    write_track(out / "track.csv", result.estimates)
+    truth = read_truth(out / "truth.csv")
+    plot_track(out / "track.png", result.estimates, truth, title="aim-mav demo")
+    print(f"tracked: {len(result.estimates)} estimates -> {out / 'track.csv'}, {out / 'track.png'}")
+    print(f"error against truth: mean 3-D {error_stats(truth_errors_m(result, truth)).row()}")
+
+    streamed = stream_to_mock(result.estimates, flavor=args.flavor, origin=scenario.site.origin,
+                              tlog=out / "demo.tlog", gcs=args.gcs)
+    rep = streamed.report
+    reasons = ", ".join(f"{k}: {v}" for k, v in rep.rejected.items()) or "none"
+    print(f"MAVLink: {streamed.summary.n_sent} estimates sent to a mock {args.flavor}; "
+          f"{rep.n_accepted} messages accepted, {rep.n_rejected} rejected ({reasons}); tlog {out / 'demo.tlog'}")
     return 0

@@ -7,6 +7,9 @@ room:
   max_m: [8.0, 6.0, 3.0]
   reflection: {walls: 0.6, floor: 0.7, ceiling: 0.4}
 temperature_c: 20.0
+# Geodetic origin of the site frame (the PX4/ArduPilot SITL default location), so the
+# demo's autopilot gets an EKF origin and QGroundControl can place the drone on a map.
+origin: {lat_deg: 47.397742, lon_deg: 8.545594, alt_m: 488.0}
 arrays:
   - id: a1
     geometry: respeaker_6mic
