@@ -287,6 +287,7 @@ class ArrayCapture:
         self._chan_idx = list(self.mic_channels)
 
         self._stream: _Stream | None = None
+        self._lock = threading.RLock()  # consumer vs. close()/suspend() from other threads
         self._abandoned: list[_Stream] = []
         self._closed = False
         self._started = False
@@ -337,15 +338,18 @@ class ArrayCapture:
         return s
 
     def close(self) -> None:
-        """Stop capturing (bounded wait); idempotent."""
-        if self._closed:
-            return
-        self._closed = True
-        if self._stream is not None:
-            self._fold_counters(self._stream)
-            if not self._stream.close(self.close_timeout_s):
-                self._abandoned.append(self._stream)
-            self._stream = None
+        """Stop capturing (bounded wait); idempotent; safe from another thread or a
+        signal handler's thread (it waits for a :meth:`poll` in progress)."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            if self._stream is not None:
+                self._fold_counters(self._stream)
+                if not self._stream.close(self.close_timeout_s):
+                    self._abandoned.append(self._stream)
+                self._stream = None
+        self._wake.set()
 
     def __enter__(self) -> ArrayCapture:
         return self.start()
@@ -369,6 +373,10 @@ class ArrayCapture:
 
         Call from one consumer thread only.
         """
+        with self._lock:
+            return self._poll()
+
+    def _poll(self) -> CaptureItem | None:
         if self._pending:
             return self._pending.pop(0)
         if self._closed or not self._started:
@@ -451,6 +459,10 @@ class ArrayCapture:
     def suspend(self, why: str) -> bool:
         """Close the stream now (bounded) and treat the array as stalled; :meth:`poll`
         reopens it. Used around a PortAudio rescan. False if the close timed out."""
+        with self._lock:
+            return self._suspend(why)
+
+    def _suspend(self, why: str) -> bool:
         if self._closed or self._stream is None:
             return True
         now = time.monotonic()

@@ -235,3 +235,23 @@ def test_unplugged_device_is_found_again_after_a_rescan(fake_arrays, rng):
     assert site.rescans >= 2 and stats.reopens >= 1
     # back within the rescan interval + a retry + a few windows
     assert after[0].captured_monotonic_s - t_back < 0.4 + 0.1 + 1.0
+
+
+def test_close_from_another_thread_ends_iteration(fake_arrays, rng):
+    """What a SIGINT/SIGTERM handler does: close() from elsewhere ends the consumer's
+    loop promptly, and an ArrayCapture's iteration ends with a "closed" gap."""
+    import threading
+
+    src = make_signal(rng, 8, 3.0)
+    with Feed(fake_arrays["aimtest_seeed8mic"], src), Feed(fake_arrays["aimtest_respeaker_usb"], src[:6]):
+        site = SiteCapture([placement("aimtest_seeed8mic", array_id="a1"),
+                            placement("aimtest_respeaker_usb", "respeaker_usb_v2", array_id="a2")]).start()
+        threading.Timer(0.5, site.close).start()
+        t0 = time.monotonic()
+        n = sum(isinstance(item, CaptureWindow) for item in site)
+        assert time.monotonic() - t0 < 1.2 and n >= 10
+        cap = ArrayCapture(placement("aimtest_seeed8mic")).start()
+        threading.Timer(0.3, cap.close).start()
+        items = list(cap)
+    assert isinstance(items[-1], CaptureGap) and items[-1].reason == "closed"
+    assert all(isinstance(i, CaptureWindow) for i in items[:-1])
