@@ -23,12 +23,10 @@ or RSS grew by 5 % or more (the issue's soak criteria).
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import tempfile
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 

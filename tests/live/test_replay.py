@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from aim_mav.audio.alsa_fake import replay_manifest_live
-from aim_mav.audio.live import CaptureGap, CaptureWindow, SiteCapture
+from aim_mav.audio.live import CaptureWindow, SiteCapture
 from aim_mav.audio.recording import read_wav
 from aim_mav.cli import main
 from aim_mav.config import load_manifest
