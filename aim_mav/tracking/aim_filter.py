@@ -21,6 +21,11 @@ This keeps the true noise shape: elevation near the array plane is weak (``d|u_x
 
 A Mahalanobis gate on the innovation rejects outliers.
 
+Level (optional, ``n_level`` extra states): the band level of array k follows spherical
+spreading, ``L_k = L0_k - 20 log10 r_k``, with the unknown source level L0_k (array gain,
+drone loudness) a slowly wandering state. Level *changes* then carry range changes: the one
+radial cue a single array has besides the elevation (approaching from 13 m to 7 m is +5 dB).
+
 Linear pseudo-measurements: zero velocity (hover/yaw: ZUPT), zero vertical velocity
 (horizontal flight), zero horizontal velocity (vertical flight), telemetry altitude (z),
 distance from a predefined route (the two components normal to the nearest segment).
@@ -48,12 +53,23 @@ __all__ = ["AimFilter"]
 class AimFilter:
     """Wraps a filterpy EKF with the measurement functions above."""
 
-    def __init__(self, x0: np.ndarray, p0: np.ndarray, t_s: float) -> None:
-        self.ekf = ExtendedKalmanFilter(dim_x=6, dim_z=2)
-        self.ekf.x = np.asarray(x0, dtype=float).reshape(6, 1)
-        self.ekf.P = np.asarray(p0, dtype=float).copy()
+    def __init__(self, x0: np.ndarray, p0: np.ndarray, t_s: float, *, n_level: int = 0,
+                 level_init: np.ndarray | None = None) -> None:
+        self.n = 6 + n_level
+        x = np.zeros(self.n)
+        x[: np.asarray(x0).size] = np.asarray(x0, dtype=float).ravel()
+        p = np.eye(self.n) * 100.0
+        p0 = np.asarray(p0, dtype=float)
+        p[: p0.shape[0], : p0.shape[1]] = p0
+        self.ekf = ExtendedKalmanFilter(dim_x=self.n, dim_z=2)
+        self.ekf.x = x.reshape(self.n, 1)
+        self.ekf.P = p
         self.t_s = float(t_s)
-        self._zero2 = np.zeros((2, 1))
+        self.level_init = np.zeros(n_level, dtype=bool) if level_init is None else level_init.copy()
+
+    def copy(self) -> AimFilter:
+        f = AimFilter(self.x.copy(), self.P.copy(), self.t_s, n_level=self.n - 6, level_init=self.level_init)
+        return f
 
     # ------------------------------------------------------------------ state
     @property
@@ -70,24 +86,28 @@ class AimFilter:
 
     @property
     def velocity(self) -> np.ndarray:
-        return self.ekf.x[3:, 0]
+        return self.ekf.x[3:6, 0]
 
     # ------------------------------------------------------------------ predict
-    def predict(self, t_s: float, *, q_h: float, q_v: float, a_z_m_s2: float = 0.0) -> None:
+    def predict(self, t_s: float, *, q_h: float, q_v: float, a_z_m_s2: float = 0.0, q_level: float = 0.01) -> None:
         """Propagate to ``t_s`` with white-acceleration densities ``q_h, q_v`` (m^2/s^3)."""
         dt = float(t_s) - self.t_s
         if dt <= 0.0:
             return
-        f = np.eye(6)
+        f = np.eye(self.n)
         f[0, 3] = f[1, 4] = f[2, 5] = dt
-        q = np.zeros((6, 6))
+        q = np.zeros((self.n, self.n))
+        for k in range(6, self.n):
+            q[k, k] = q_level * dt
         for k, qa in ((0, q_h), (1, q_h), (2, q_v)):
             q[k, k] = qa * dt**3 / 3.0
             q[k, k + 3] = q[k + 3, k] = qa * dt**2 / 2.0
             q[k + 3, k + 3] = qa * dt
         self.ekf.F = f
         self.ekf.Q = q
-        self.ekf.B = np.array([[0.0], [0.0], [0.5 * dt**2], [0.0], [0.0], [dt]])
+        b = np.zeros((self.n, 1))
+        b[2, 0], b[5, 0] = 0.5 * dt**2, dt
+        self.ekf.B = b
         self.ekf.predict(u=np.array([[a_z_m_s2 if np.isfinite(a_z_m_s2) else 0.0]]))
         self.t_s = float(t_s)
 
@@ -100,9 +120,9 @@ class AimFilter:
         r = max(float(np.linalg.norm(d)), 0.05)
         u = d / r
         j = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]      # d u_xy / d p
-        h = np.zeros((2, 6))
+        h = np.zeros((2, self.n))
         h[:, :3] = j
-        h[:, 3:] = dt_i_s * j
+        h[:, 3:6] = dt_i_s * j
         z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
         rr = np.eye(2) * sigma_xy**2
         return z, u[:2].reshape(2, 1), h, rr
@@ -123,7 +143,7 @@ class AimFilter:
 
     def zero_velocity(self, axes: tuple[int, ...], sigma_m_s: float) -> None:
         """ZUPT on velocity components ``axes`` (0=vx, 1=vy, 2=vz)."""
-        h = np.zeros((len(axes), 6))
+        h = np.zeros((len(axes), self.n))
         for j, a in enumerate(axes):
             h[j, 3 + a] = 1.0
         self.update_linear(np.zeros(len(axes)), h, np.eye(len(axes)) * sigma_m_s**2)
@@ -135,17 +155,42 @@ class AimFilter:
         n = math.hypot(vx, vy)
         if n < 0.1:
             return
-        h = np.zeros((1, 6))
+        h = np.zeros((1, self.n))
         h[0, 3], h[0, 4] = vx / n, vy / n
         self.ekf.update(np.array([[speed_m_s]]), HJacobian=lambda _x: h, Hx=lambda _x: np.array([[n]]),
                         R=np.array([[sigma_m_s**2]]))
 
+    def level(self, k: int, centre_m: np.ndarray, level_db: float, sigma_db: float, gate_chi2: float) -> bool:
+        """Spherical spreading: ``level = L0_k - 20 log10 |p - c_k|`` with the array's source
+        level L0_k a state (first call: initialised from the current range, variance 100 dB^2).
+        Jacobian: dh/dp = -20 / ln(10) (p - c)^T / r^2, dh/dL0_k = 1. Returns False if gated out."""
+        i = 6 + k
+        d = self.position - centre_m
+        r = max(float(np.linalg.norm(d)), 0.3)
+        if not self.level_init[k]:
+            self.ekf.x[i, 0] = level_db + 20.0 * math.log10(r)
+            self.ekf.P[i, :] = 0.0
+            self.ekf.P[:, i] = 0.0
+            self.ekf.P[i, i] = 100.0
+            self.level_init[k] = True
+            return True
+        h = np.zeros((1, self.n))
+        h[0, :3] = -20.0 / math.log(10.0) * d / r**2
+        h[0, i] = 1.0
+        hx = np.array([[self.ekf.x[i, 0] - 20.0 * math.log10(r)]])
+        z = np.array([[level_db]])
+        rr = np.array([[sigma_db**2]])
+        if self.mahalanobis2(z, h, rr, hx) > gate_chi2:
+            return False
+        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
+        return True
+
     def altitude(self, z_m: float, sigma_m: float) -> None:
-        h = np.zeros((1, 6))
+        h = np.zeros((1, self.n))
         h[0, 2] = 1.0
         self.update_linear(np.array([z_m]), h, np.array([[sigma_m**2]]))
 
     def position_fix(self, p_m: np.ndarray, cov_m2: np.ndarray) -> None:
-        h = np.zeros((3, 6))
+        h = np.zeros((3, self.n))
         h[:, :3] = np.eye(3)
         self.update_linear(np.asarray(p_m, dtype=float), h, cov_m2)

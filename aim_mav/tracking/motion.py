@@ -47,7 +47,7 @@ def classify_table1(n_peaks: int, doa_stable: bool) -> Motion:
 
 @dataclass(frozen=True)
 class MotionConfig:
-    window_s: float = 0.5             # trailing window for DoA stability (= NLoS window: one pass)
+    window_s: float = 0.8             # trailing window for DoA stability
     chi2_unstable: float = 16.0       # sum of squared slope z-scores over 2 axes
     min_rate_rad_s: float = 0.006     # ~0.35 deg/s: slower than this counts as stable
     nlos_spread_rad: float = 0.06     # in NLoS: stable iff the cleaned DoA spread is below this

@@ -123,9 +123,14 @@ class TrackerConfig:
     q_vertical: float = 0.6
     q_coast_pos: float = 0.05              # extra position random walk (m^2/s) without LoS bearings
     tilt_noise_floor: float = 0.0005       # of S / S_h - 1, subtracted before eq. 3's arccos
+    speed_los_memory_s: float = 5.0       # acoustic speed used up to this long after the last LoS bearing
     speed_sigma_m_s: float = 0.3          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
     altitude_sigma_m: float = 0.1
     route_sigma_m: float = 0.3
+    use_level: bool = True                 # spherical-spreading level as a range cue (a state per array)
+    level_meas_sigma_db: float = 2.0       # level measurement rms in the filter
+    level_nlos_sigma_db: float = 4.0       # NLoS: a diffracted path's level wanders more
+    level_db_per_thrust_decade: float = 0.0  # loudness vs thrust (S = sum F^2); 0: not modelled
     level_sigma_db: float = 3.0            # per-window level scatter, for the radial-sign evidence
     yaw_max_speed_m_s: float = 0.4         # acoustic speed above which "yaw" is read as horizontal
     hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
@@ -231,6 +236,10 @@ class Tracker:
             self._motion_cfg = config.motion
         cap = int(math.ceil(config.history_s / 0.05)) + 8
         self.arrays = {a.id: _ArrayState(ArrayPose(a), config, mode, cap) for a in arrays}
+        self._level_index = {a.id: k for k, a in enumerate(arrays)}
+        # one source-level state per array and per path type (LoS / NLoS: an obstacle adds
+        # its own, unknown, diffraction loss)
+        self._n_level = 2 * len(arrays) if config.use_level else 0
         self.classifier = MotionClassifier(self._motion_cfg)
         self.calib = ThrustCalibration(drone)
         self.speed = SpeedIntegrator(drone)
@@ -602,7 +611,7 @@ class Tracker:
 
             self._paper = PaperFilter(p, cov, t_e, self.drone, self.cfg)
         else:
-            self._filter = AimFilter(x0, p0, t_e)
+            self._filter = AimFilter(x0, p0, t_e, n_level=self._n_level)
         self._lost = False
         self._lines.clear()
 
@@ -658,7 +667,14 @@ class Tracker:
                                f"{cfg.reinit_after_rejects} windows, re-acquired")
             self._reacquire_from(t_h, per, f)
             f = self._filter
-        return self._estimate(t_e, f.position, f.velocity, f.P, motion, per, used_los)
+        return self._estimate(t_e, f.position, f.velocity, f.P[:6, :6], motion, per, used_los)
+
+    def _level_thrust_db(self) -> float:
+        """Rotor loudness grows with speed; ``level_db_per_thrust_decade`` x log10(S / S_h)."""
+        k = self.cfg.level_db_per_thrust_decade
+        if k == 0.0 or not np.isfinite(self._last_s):
+            return 0.0
+        return k * math.log10(max(self._last_s, 1.0) / self.calib.s_hover_hz2)
 
     def _level_nis(self, f: AimFilter, per, k: int) -> float:
         """Spherical spreading as radial evidence: the level change since the hypothesis was
@@ -686,7 +702,8 @@ class Tracker:
             r /= n
             v = x[3:6]
             x[3:6] = v - 2.0 * (v @ r) * r
-        alt = AimFilter(x, f.P, f.t_s)
+        alt = f.copy()
+        alt.ekf.x[:, 0] = x
         return alt
 
     def _resolve_alt(self, *, force: bool) -> None:
@@ -737,12 +754,15 @@ class Tracker:
                 st.rejects = 0
             f.update_bearing(z, hx, h, rr)
             used_los = True
+            if self._n_level and np.isfinite(ob.level_db):
+                f.level(2 * self._level_index[st.pose.id], st.pose.centre_m, ob.level_db - self._level_thrust_db(),
+                        cfg.level_meas_sigma_db, cfg.gate_chi2)
         if count:
             if any_los_obs and not used_los:
                 self._rejects += 1
             elif used_los:
                 self._rejects = 0
-        recent_los = used_los or (self._last_los_t is not None and t_h - self._last_los_t < 1.0)
+        recent_los = used_los or (self._last_los_t is not None and t_h - self._last_los_t < cfg.speed_los_memory_s)
         if not used_los:
             p = f.P
             p[:3, :3] += np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
@@ -761,6 +781,11 @@ class Tracker:
                                                    cfg.nlos_bearing_sigma_rad)
                     if f.mahalanobis2(z, h, rr, hx) <= cfg.gate_chi2:
                         f.update_bearing(z, hx, h, rr)
+            # the NLoS level still follows spreading, offset by the obstacle's loss
+            for st, ob, u, sm, nlos in per:
+                if self._n_level and nlos and sm is not None and np.isfinite(sm.median_level_db):
+                    f.level(2 * self._level_index[st.pose.id] + 1, st.pose.centre_m,
+                            sm.median_level_db - self._level_thrust_db(), cfg.level_nlos_sigma_db, cfg.gate_chi2)
 
         # ---- motion pseudo-measurements
         if heard:
@@ -795,7 +820,7 @@ class Tracker:
             p0 = np.zeros((6, 6))
             p0[:3, :3] = cov
             p0[3:, 3:] = np.eye(3) * 0.5**2
-            self._filter = AimFilter(x0, p0, f.t_s)
+            self._filter = AimFilter(x0, p0, f.t_s, n_level=self._n_level)
             self._resets += 1
             return
 
@@ -806,7 +831,7 @@ class Tracker:
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
             n1, n2, foot = _route_normal(self._route, f.position)
-            h = np.zeros((2, 6))
+            h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
             f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
 
