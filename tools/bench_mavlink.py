@@ -6,7 +6,7 @@ plain UDP socket owned by this script (it heartbeats like an autopilot, so the b
 ready). Latency = time from calling ``Bridge.publish(estimate)`` to the datagram holding the
 first external-nav message being readable on the receiving socket (encode + pack + sendto +
 loopback + wake-up), measured with ``time.perf_counter_ns``. The bridge runs on a simulated
-clock stepped 33 ms per estimate so that its rate control (>= 25 ms spacing) passes every
+clock stepped 33 ms per estimate so that its rate control (>= 22 ms spacing) passes every
 estimate without sleeping. Medians, because the machine is shared (2 cores).
 
     python tools/bench_mavlink.py [--n 2000] [--recovery 5]

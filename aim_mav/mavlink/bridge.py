@@ -20,8 +20,9 @@ What it does (DESIGN.md, "MAVLink bridge"; each rule is tested in tests/mavlink)
   (``wait_for_origin``).
 * One clock (:class:`~aim_mav.mavlink.clock.LinkClock`) for every ``time_usec`` and for
   TIMESYNC (ns): requests answered, and initiated every ``timesync_interval_s``.
-* Rate control: an estimate is sent only if >= 1/``max_rate_hz`` (20..50 Hz, so >= 20 ms)
-  passed on that clock since the last one sent; faster input is decimated. Each estimate is
+* Rate control: an estimate is sent only if >= 1/``max_rate_hz`` (20..50 Hz, so >= 20 ms;
+  default 45 Hz = 22 ms) passed on that clock since the last one sent; faster input is
+  decimated, and a 30 Hz tracker with up to 11 ms of jitter passes untouched. Each estimate is
   sent at most once, never queued: nothing stale is ever sent, not after a reconnect either.
 * A position step over ``auto_reset_step_m`` (2 m) that the estimate's own ``reset_counter``
   does not announce bumps ours, so the EKF resets rather than refusing the step for seconds.
@@ -34,7 +35,7 @@ What it does (DESIGN.md, "MAVLink bridge"; each rule is tested in tests/mavlink)
   ``reset_counter`` so the EKF resets to the new position instead of refusing the jump.
 * ADSB_VEHICLE per track to GCS outputs, >= 1 Hz, stable ICAO address per track.
 * Peer tracking per output: heartbeat timeout (``peer_timeout_s``), reboot (SYSTEM_TIME
-  ``time_boot_ms`` going backwards), TCP reconnect (SITL closes its TCP port on reboot): each
+  ``time_boot_ms`` going back or running slow, or the peer's sequence restarting), TCP reconnect (SITL closes its TCP port on reboot): each
   restarts the origin handshake; the link thread never dies on bad input.
 * A tlog of every frame sent and received.
 """
@@ -167,6 +168,8 @@ class _Output:
         self.next_hb_mono = 0.0
         self.next_ts_mono = 0.0
         self.last_boot_ms: int | None = None
+        self.last_boot_mono = 0.0
+        self.last_seq: int | None = None
         self.seen_reconnects = 0
         self.reboots = 0
         self.link_losses = 0
@@ -193,7 +196,7 @@ class Bridge:
         origin: GeodeticOrigin | None = None, messages: Sequence[MessageKind] | None = None,
         clock: LinkClock | None = None, signing_key: bytes | None = None, tlog: str | Path | None = None,
         system_id: int = 1, component_id: int | None = None, target_system: int | None = None,
-        max_rate_hz: float = 40.0, heartbeat_hz: float = 1.0, origin_retry_s: float = 1.0,
+        max_rate_hz: float = 45.0, heartbeat_hz: float = 1.0, origin_retry_s: float = 1.0,
         timesync_interval_s: float = 1.0, peer_timeout_s: float = 3.0, lost_timeout_s: float = 1.0,
         adsb: bool = True, adsb_interval_s: float = 0.5, icao_base: int = 0xA1E000,
         wait_for_origin: bool = True, send_coasting: bool = False, nav_track_id: int | None = None,
@@ -473,6 +476,13 @@ class Bridge:
         if (src, comp) == (self.system_id, self.component_id):
             return  # our own echo (a shared UDP bus)
         now = time.monotonic()
+        if (src, comp) == (o.peer_system, o.peer_component) and o.peer_alive:
+            # a reboot also restarts the peer's MAVLink sequence: a fresh low number well behind
+            # the last one (a reordered or lost datagram moves it by a few, not dozens)
+            seq = msg.get_seq()
+            if o.last_seq is not None and seq < 8 and 16 <= (o.last_seq - seq) % 256 <= 200:
+                self._reboot(o, f"peer {src} rebooted (sequence restarted at {seq} after {o.last_seq})")
+            o.last_seq = seq
         if t == "HEARTBEAT":
             # the peer of an output is its autopilot; a GCS (or anything else) only until an
             # autopilot speaks up, and never replacing a live autopilot
@@ -491,10 +501,14 @@ class Bridge:
                             self._events.append(f"peer {src} back on {o.spec.url}")
                 o.last_hb_mono = now
         elif t == "SYSTEM_TIME" and src == o.peer_system:
-            if o.last_boot_ms is not None and msg.time_boot_ms < o.last_boot_ms:  # the boot clock went back
-                self._peer_reset(o, f"peer {src} rebooted (time_boot_ms went back)")
-                o.reboots += 1
+            # a reboot restarts the boot clock: it went back, or it ran >= 250 ms slower than ours
+            if o.last_boot_ms is not None:
+                expected_ms = o.last_boot_ms + (now - o.last_boot_mono) * 1000.0
+                if msg.time_boot_ms < o.last_boot_ms or msg.time_boot_ms < expected_ms - 250.0:
+                    self._reboot(o, f"peer {src} rebooted (time_boot_ms {msg.time_boot_ms}, expected "
+                                    f"{expected_ms:.0f})")
             o.last_boot_ms = msg.time_boot_ms
+            o.last_boot_mono = now
         elif t == "GPS_GLOBAL_ORIGIN" and src == o.peer_system:
             o.autopilot_origin = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
             if not o.origin_reported:
@@ -528,12 +542,17 @@ class Bridge:
         if d > 0.5:
             self.statustext(f"aim-mav: EKF origin {d:.0f} m off site origin", severity=mavlink().MAV_SEVERITY_WARNING)
 
+    def _reboot(self, o: _Output, why: str) -> None:
+        o.reboots += 1
+        self._peer_reset(o, why)
+
     def _peer_reset(self, o: _Output, why: str) -> None:
         o.origin_reported = False
         o.ready_since = None
         o.next_origin_mono = 0.0
         o.next_ts_mono = 0.0
         o.last_boot_ms = None
+        o.last_seq = None
         with self._state_lock:
             self._resets += 1
             self._events.append(why)

@@ -104,7 +104,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--track", metavar="TRACK.csv", help="stream this track CSV instead of tracking the recording")
     p.add_argument("--origin", metavar="LAT,LON,ALT", help="geodetic origin when the manifest has none")
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key (32 bytes or 64 hex characters)")
-    p.add_argument("--rate-hz", type=float, default=40.0, help="maximum external-nav rate, 20..50 Hz (default 40)")
+    p.add_argument("--rate-hz", type=float, default=45.0, help="maximum external-nav rate, 20..50 Hz (default 45)")
     p.add_argument("--wait-s", type=float, default=10.0, help="how long to wait for the autopilot (default 10 s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the stand-in noise")
 

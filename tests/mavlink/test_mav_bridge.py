@@ -74,7 +74,7 @@ def test_rate_control_decimates_fast_input_and_keeps_20_ms_spacing(origin, estim
     assert s.dropped == {"rate": s.n_estimates - s.n_sent}
     assert 33.0 * 10 * 0.95 < s.n_sent < 34.0 * 10 * 1.05   # every third of 100 Hz: 33 Hz
     usec = np.array([p.time_usec for p in r.positions])
-    assert np.diff(usec).min() >= 25_000
+    assert np.diff(usec).min() >= 25_000  # (100 Hz in, every third out: 30 ms; the floor is 22 ms)
     assert r.n_rejected == 0 and 20.0 <= r.rates_hz["VISION_POSITION_ESTIMATE"] <= 50.0
     with pytest.raises(ConfigError, match="max_rate_hz=60.0: expected 20..50 Hz"):
         Bridge(["udpout:127.0.0.1:9"], max_rate_hz=60.0)

@@ -346,3 +346,28 @@ def test_signing_key_file_errors(tmp_path):
         load_signing_key(p)
     with pytest.raises(ConfigError, match="no such signing key file"):
         load_signing_key(tmp_path / "none")
+
+
+@pytest.mark.parametrize("flavor", ["ardupilot", "px4"])
+def test_reboot_right_after_boot_is_detected(flavor, origin, estimates):
+    """Its boot clock has barely moved (time_boot_ms ~0 before and after): the slow boot clock
+    or the restarted sequence still gives the reboot away, and the origin is sent again."""
+    for _ in range(3):
+        with MockAutopilot("udpin:127.0.0.1:0", flavor=flavor) as ap:
+            with Bridge([ap.connect_url], flavor=flavor, origin=origin) as br:
+                assert br.wait_ready(3.0)
+                time.sleep(0.3)
+                ap.reboot()
+                assert _wait_for(lambda: ap.report().origin is not None and br.status().outputs[0].origin_reported,
+                                 2.0), "origin not re-sent and acknowledged after the reboot"
+                st = br.status().outputs[0]
+        assert st.reboots_detected >= 1 and st.origin_reported
+
+
+def _wait_for(pred, timeout_s):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return False

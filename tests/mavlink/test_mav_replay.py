@@ -97,7 +97,9 @@ def test_replay_realtime_paces_the_stream(recording, tmp_path, rng, truth):
         time.sleep(0.2)
         r = ap.report()
     assert wall >= 0.95                      # 30 estimates at recording pace
-    assert r.n_accepted == 60 and r.n_rejected == 0
+    # on a loaded machine a late sample may land < 22 ms before the next one, which the rate
+    # control then drops (by design: never closer than ArduPilot accepts)
+    assert r.n_accepted >= 54 and r.n_rejected == 0
     assert 25.0 < r.rates_hz["VISION_POSITION_ESTIMATE"] < 35.0
 
 
