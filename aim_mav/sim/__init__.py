@@ -19,8 +19,9 @@ Example: one mono clip of a profile's rotor sound at 1 m while it flies forward:
     p_pa = rotor_sound(st.t_s, st.rotor_bpf_hz, profile, sample_rate_hz=48000,
                        t0_s=0.0, n_samples=int(st.duration_s * 48000), rng=rng)
 
-and a static source heard by an array: ``propagate(p_pa, Trajectory.static(xyz), [mics_m],
-sample_rate_hz=..., n_samples=..., speed_of_sound_m_s=..., room=site.room)``.
+and a static source heard by every array of a site (room, obstacles):
+``render_source(p_pa, (x, y, z), load_site("paper_lab_plos"), sample_rate_hz=48000,
+n_samples=...)`` (or :func:`propagate` for bare microphone positions).
 
 ``sim`` never imports ``frontend``, ``tracking`` or ``mavlink``.
 """
@@ -39,7 +40,7 @@ from aim_mav.sim.acoustics import (
 from aim_mav.sim.flight import FlightParams, FlightState, Segment, fly, plan_duration_s
 from aim_mav.sim.frames import RotorLayout, mix, rotor_layout
 from aim_mav.sim.propagation import Trajectory, leg_detour, maekawa_db, propagate
-from aim_mav.sim.render import RenderResult, check_geometry, render, render_audio
+from aim_mav.sim.render import RenderResult, check_geometry, render, render_audio, render_source
 from aim_mav.sim.scenario import Interferer, NoiseSpec, Scenario, load_scenario
 
 __all__ = [
@@ -49,6 +50,7 @@ __all__ = [
     "load_scenario",
     "render",
     "render_audio",
+    "render_source",
     "check_geometry",
     "RenderResult",
     "Segment",

@@ -25,7 +25,7 @@ import numpy as np
 import yaml
 
 from aim_mav.audio.recording import write_wav
-from aim_mav.config import params_dir, speed_of_sound_m_s
+from aim_mav.config import Site, params_dir, speed_of_sound_m_s
 from aim_mav.errors import AimWarning, ConfigError
 from aim_mav.formats import write_truth
 from aim_mav.sim.acoustics import band_noise, diffuse_noise, rotor_sound, self_noise, speech_like, tone
@@ -33,7 +33,7 @@ from aim_mav.sim.flight import FlightState, fly, plan_duration_s
 from aim_mav.sim.propagation import Trajectory, propagate
 from aim_mav.sim.scenario import Scenario
 
-__all__ = ["render", "render_audio", "check_geometry", "RenderResult", "LEAD_S", "TRUTH_RATE_HZ"]
+__all__ = ["render", "render_audio", "render_source", "check_geometry", "RenderResult", "LEAD_S", "TRUTH_RATE_HZ"]
 
 LEAD_S = 0.3          # source rendered from -LEAD_S: covers paths up to ~100 m
 TRUTH_RATE_HZ = 100.0
@@ -131,6 +131,32 @@ def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], No
     if progress is not None:
         progress(1.0)
     return RenderResult(audio, state, fs, dur)
+
+
+def render_source(
+    source_pa_1m: np.ndarray,
+    trajectory: Trajectory | tuple[float, float, float],
+    site: Site,
+    *,
+    sample_rate_hz: int,
+    n_samples: int,
+    source_t0_s: float = -LEAD_S,
+    temperature_c: float | None = None,
+    reflections: bool = True,
+    air_absorption: bool = True,
+) -> dict[str, np.ndarray]:
+    """Any source signal (pascal at 1 m; sample k emitted at ``source_t0_s + k / fs``)
+    heard by every array of ``site`` through its room and obstacles: array id ->
+    [shape=(n_mics, n_samples)], sample j received at j / fs. ``trajectory`` may be a fixed
+    position (a static source, e.g. for front-end benchmarks). No noise is added.
+    """
+    traj = trajectory if isinstance(trajectory, Trajectory) else Trajectory.static(trajectory)
+    c = speed_of_sound_m_s(site.temperature_c if temperature_c is None else temperature_c)
+    outs = propagate(np.asarray(source_pa_1m, float), traj, [a.mics_site_m() for a in site.arrays],
+                     sample_rate_hz=sample_rate_hz, n_samples=n_samples, speed_of_sound_m_s=c,
+                     source_t0_s=source_t0_s, room=site.room, obstacles=site.obstacles, reflections=reflections,
+                     air_absorption=air_absorption)
+    return {a.id: o for a, o in zip(site.arrays, outs)}
 
 
 def _named_or_copied(source: str, kind: str, name: str, out_dir: Path, copy_as: str) -> str:

@@ -162,3 +162,19 @@ def test_leg_detour_over_a_thin_wall_is_exact():
     assert v[0] == pytest.approx([2.01, 0.0, 2.0])
     blocked, length, _ = leg_detour(p, np.array([[4.0, 0.0, 3.5]]), box, floor_z_m=0.0)
     assert not blocked[0] and length[0] == pytest.approx(np.hypot(4.0, 2.5))
+
+
+def test_render_source_static_in_a_site_matches_geometry(rng):
+    from aim_mav.config import load_site
+    from aim_mav.sim import render_source
+
+    site = load_site("paper_lab_los")
+    x = noise(rng, 1.5)
+    src = (12.0, 6.0, 1.5)
+    audio = render_source(x, src, site, sample_rate_hz=FS, n_samples=FS, source_t0_s=-0.5, reflections=False)
+    mics = site.arrays[0].mics_site_m()
+    c = site.speed_of_sound_m_s
+    y = audio["a1"]
+    assert y.shape == (6, FS)
+    geo = (np.linalg.norm(np.asarray(src) - mics[0]) - np.linalg.norm(np.asarray(src) - mics[3])) / c * FS
+    assert abs(tdoa_samples(y[[0, 3]]) - geo) < 0.1
