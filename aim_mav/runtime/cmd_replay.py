@@ -23,8 +23,12 @@ import logging
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from aim_mav.records import Estimate
 
 __all__ = ["add_arguments", "run", "estimates_for_recording", "estimates_from_track"]
 
@@ -34,7 +38,7 @@ log = logging.getLogger(__name__)
 def estimates_for_recording(
     manifest_path: str | Path, *, rate_hz: float = 30.0, sigma_xy_m: float = 0.10, sigma_z_m: float = 0.20,
     seed: int = 0,
-) -> Iterator:
+) -> Iterator[Estimate]:
     """Estimates for a recording. STAND-IN until the tracker lands: truth.csv + seeded noise.
 
     Position = truth (linear interpolation at ``rate_hz``) + N(0, diag(sigma_xy^2, sigma_xy^2,
@@ -74,7 +78,7 @@ def estimates_for_recording(
         )
 
 
-def estimates_from_track(track_csv: str | Path, *, velocity_sigma_m_s: float = 0.3) -> Iterator:
+def estimates_from_track(track_csv: str | Path, *, velocity_sigma_m_s: float = 0.3) -> Iterator[Estimate]:
     """Estimates from a track CSV (aim_mav.formats): covariance diag(sigma^2) (velocity sigma assumed)."""
     from aim_mav.formats import read_track
     from aim_mav.records import Estimate
