@@ -26,7 +26,9 @@ def test_px4_ekf2_uses_external_vision(px4_sitl, tmp_path, rng):
         **{f"PX4_PARAM_{k}": (str(int(v)) if float(v).is_integer() else str(v)) for k, v in params.items()},
     }
     (tmp_path / "rootfs").mkdir()
-    proc = start([str(px4_sitl), "-d", str(build / "etc")], cwd=tmp_path / "rootfs", env=env)
+    # px4 [-d daemon] [-i instance] [-s startup script, relative to the working dir] [-w working dir] <ROMFS etc dir>
+    proc = start([str(px4_sitl), "-d", "-i", "0", "-s", "etc/init.d-posix/rcS", "-w", str(tmp_path / "rootfs"),
+                  str(build / "etc")], cwd=tmp_path / "rootfs", env=env)
     seen = Seen()
     sent: deque = deque(maxlen=2000)
     try:
