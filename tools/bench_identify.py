@@ -60,25 +60,25 @@ def bench_speed(ident: Identifier, *, repeats: int) -> None:
 
 
 def bench_accuracy(ident: Identifier, *, renders: int, absent: list[str], clip_s: float, seed: int) -> None:
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import train_identifier as tool  # needs aim_mav.sim only (and torch, imported by the tool)
-
     from aim_mav.config import load_drone
+    from aim_mav.identify import evaluate as tool
+    from aim_mav.identify import simdata
     from aim_mav.identify.dataset import BACKGROUND
 
     known = [c for c in ident.classes if c != BACKGROUND]
     seeds = range(90000 + seed * 1000, 90000 + seed * 1000 + renders)   # never used by the training tool
     t0 = time.perf_counter()
-    clips = tool.sim_clips([load_drone(n) for n in known], seeds, duration_s=clip_s, spec=ident.spec, tag="bench")
+    clips = simdata.sim_clips([load_drone(n) for n in known], seeds, duration_s=clip_s, spec=ident.spec, tag="bench")
     res = tool.identify_clips(ident, clips)
     print(f"\naccuracy on {len(clips)} held-out renders ({clip_s:g} s, seeds {seeds.start}..{seeds.stop - 1}), "
           f"{time.perf_counter() - t0:.0f} s")
     acc = tool.clip_report(res, ident.classes, title="known profiles")
     print(f"known profiles identified correctly: {100 * acc:.1f} % (target >= 95 %)")
     if absent:
-        ab = tool.sim_clips([load_drone(n) for n in absent], seeds, duration_s=clip_s, spec=ident.spec, tag="bench")
+        absent_profiles = [load_drone(n) for n in absent]
+        ab = simdata.sim_clips(absent_profiles, seeds, duration_s=clip_s, spec=ident.spec, tag="bench")
         ra = tool.identify_clips(ident, ab)
-        for n in absent:
+        for n in (p.name for p in absent_profiles):
             r = [x for x in ra if x.label == n]
             share = float(np.mean([x.name == "unknown" for x in r]))
             wrong = sorted({x.name for x in r if x.name != "unknown"})
@@ -91,14 +91,19 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=50)
     ap.add_argument("--accuracy", action="store_true", help="also measure accuracy on held-out simulator renders")
     ap.add_argument("--renders", type=int, default=10, help="renders per profile for --accuracy")
-    ap.add_argument("--absent", default="", help="comma-separated profiles the model was NOT trained on")
+    ap.add_argument("--absent", default="",
+                    help="comma-separated profiles (names or YAML paths) the model was NOT trained on; "
+                         "'default' = the three of tests/identify/absent_drones")
     ap.add_argument("--clip-s", type=float, default=3.0)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     ident = Identifier.load(args.model, threads=1)
     bench_speed(ident, repeats=args.repeats)
     if args.accuracy:
-        bench_accuracy(ident, renders=args.renders, absent=[n for n in args.absent.split(",") if n],
+        absent = [n for n in args.absent.split(",") if n]
+        if absent == ["default"]:
+            absent = sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "tests" / "identify" / "absent_drones").glob("*.yaml"))
+        bench_accuracy(ident, renders=args.renders, absent=absent,
                        clip_s=args.clip_s, seed=args.seed)
     return 0
 

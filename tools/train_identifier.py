@@ -47,6 +47,8 @@ from scipy.optimize import minimize_scalar
 from aim_mav.identify.dataset import BACKGROUND, Augmentation, Clip, background_clips, load_clip_folder, split_groups, windows_of
 from aim_mav.identify.features import FeatureSpec
 from aim_mav.identify.identifier import METADATA_FORMAT, METADATA_VERSION, Identifier, metadata_path_for
+from aim_mav.identify.evaluate import ClipResult, clip_report, confusion, expected_answer, format_confusion, identify_clips  # noqa: F401
+from aim_mav.identify.simdata import other_drones, random_plan, render_sim_clip, sim_clips  # noqa: F401
 
 MODEL_VERSION = "0.1.0"
 
@@ -237,152 +239,6 @@ def max_onnx_torch_difference(net: IdentifierNet, model_path: Path, X: np.ndarra
 # --------------------------------------------------------------------------------------
 
 
-def confusion(y_true: Sequence[int], y_pred: Sequence[int], n_rows: int, n_cols: int) -> np.ndarray:
-    m = np.zeros((n_rows, n_cols), dtype=int)
-    for t, p in zip(y_true, y_pred):
-        m[t, p] += 1
-    return m
-
-
-def format_confusion(m: np.ndarray, rows: Sequence[str], cols: Sequence[str]) -> str:
-    w = max(len(r) for r in rows) + 1
-    cw = max(6, max(len(c) for c in cols) + 1)
-    head = " " * w + "".join(f"{c:>{cw}}" for c in cols)
-    lines = [head] + [f"{r:<{w}}" + "".join(f"{v:>{cw}d}" for v in row) for r, row in zip(rows, m)]
-    return "\n".join(lines)
-
-
-@dataclass(frozen=True)
-class ClipResult:
-    label: str
-    group: str
-    name: str
-    best_match: str
-    confidence: float
-    distance: float
-
-
-def identify_clips(ident: Identifier, clips: Sequence[Clip]) -> list[ClipResult]:
-    out = []
-    for c in clips:
-        r = ident.identify(c.audio, c.sample_rate_hz)
-        out.append(ClipResult(c.label, c.group, r.name, r.best_match, r.confidence, r.distance))
-    return out
-
-
-def expected_answer(label: str, classes: Sequence[str]) -> str:
-    """What a clip of ``label`` should be called: its label if trained on, else "unknown"."""
-    return label if label in classes and label != BACKGROUND else "unknown"
-
-
-def clip_report(results: Sequence[ClipResult], classes: Sequence[str], *, title: str, log=print) -> float:
-    """Print the clip-level confusion matrix (columns: the drone classes and 'unknown');
-    returns the share of clips answered as expected (:func:`expected_answer`)."""
-    rows = sorted({r.label for r in results})
-    cols = [c for c in classes if c != BACKGROUND] + ["unknown"]
-    m = confusion([rows.index(r.label) for r in results], [cols.index(r.name) for r in results], len(rows), len(cols))
-    acc = float(np.mean([expected_answer(r.label, classes) == r.name for r in results])) if results else float("nan")
-    log(f"{title}: {len(results)} clips, {100 * acc:.1f} % correct (rows: truth, columns: answer)")
-    log(format_confusion(m, rows, cols))
-    return acc
-
-
-# --------------------------------------------------------------------------------------
-# Simulator renders
-# --------------------------------------------------------------------------------------
-
-
-def random_plan(rng: np.random.Generator, profile) -> list:
-    """A few random basic motions (hover, vertical, horizontal, yaw, combined moves)."""
-    from aim_mav.sim.flight import Segment
-
-    plan = []
-    for _ in range(int(rng.integers(2, 5))):
-        kind = rng.choice(["hover", "vertical", "horizontal", "yaw", "move"], p=[0.25, 0.15, 0.25, 0.15, 0.2])
-        speed = float(rng.uniform(0.3, 2.5))
-        if kind == "hover":
-            plan.append(Segment("hover", duration_s=float(rng.uniform(0.5, 2.0))))
-        elif kind == "vertical":
-            plan.append(Segment("vertical", delta_m=(0.0, 0.0, float(rng.uniform(-1.5, 1.5))), speed_m_s=min(speed, 1.5)))
-        elif kind == "horizontal":
-            a = rng.uniform(0, 2 * np.pi)
-            r = float(rng.uniform(0.5, 3.0))
-            plan.append(Segment("horizontal", delta_m=(r * math.cos(a), r * math.sin(a), 0.0), speed_m_s=speed))
-        elif kind == "yaw":
-            plan.append(Segment("yaw", yaw_delta_deg=float(rng.uniform(-180, 180)), yaw_rate_deg_s=float(rng.uniform(20, 90))))
-        else:
-            a = rng.uniform(0, 2 * np.pi)
-            r = float(rng.uniform(0.5, 3.0))
-            plan.append(Segment("move", delta_m=(r * math.cos(a), r * math.sin(a), float(rng.uniform(-1, 1))),
-                                speed_m_s=speed, yaw_delta_deg=float(rng.uniform(-90, 90))))
-    return plan
-
-
-def render_sim_clip(profile, seed: int, *, duration_s: float, sample_rate_hz: int) -> np.ndarray:
-    """One microphone's pressure (Pa) from a random flight of ``profile`` (seeded).
-
-    The drone flies :func:`random_plan`; its rotor sound (pascal at 1 m) propagates as a
-    moving source (aim_mav.sim.propagate: delay, 1/r, air absorption) to one microphone
-    placed 1.5-8 m from the start, in a box room with first-order reflections (wall
-    reflection 0.3-0.8) with probability 0.6, else in free field. Added: ambient noise
-    40-55 dB SPL with a pink-ish tilt, microphone self-noise 35-40 dB SPL, with probability
-    0.3 one of the paper's interferer tones (300/600/900 Hz at 50-65 dB) and with
-    probability 0.2 speech-like babble (55-65 dB at 1 m, 1.5-4 m away).
-    """
-    from aim_mav.config import Room
-    from aim_mav.sim import acoustics, propagate
-    from aim_mav.sim.flight import fly
-    from aim_mav.sim.propagation import Trajectory
-
-    rng = np.random.default_rng(seed)
-    plan = random_plan(rng, profile)
-    st = fly(plan, profile, start_m=(0.0, 0.0, float(rng.uniform(1.0, 2.5))),
-             start_yaw_deg=float(rng.uniform(0, 360)), rng=rng)
-    t_off = float(rng.uniform(0.0, max(st.duration_s - duration_s, 0.0)))
-    n = int(round(duration_s * sample_rate_hz))
-    lead_s = 0.1                                       # emission before the first sample heard
-    n_src = n + int(lead_s * sample_rate_hz)
-    p1m = acoustics.rotor_sound(st.t_s, st.rotor_bpf_hz, profile, sample_rate_hz=sample_rate_hz,
-                                t0_s=t_off - lead_s, n_samples=n_src, rng=rng)
-    r_m = float(rng.uniform(1.5, 8.0))
-    az = rng.uniform(0, 2 * np.pi)
-    mic = np.array([r_m * math.cos(az), r_m * math.sin(az), float(rng.uniform(0.3, 1.5))])
-    room = None
-    if rng.uniform() < 0.6:
-        pts = np.vstack([st.position_m, mic])
-        lo = pts.min(0) - rng.uniform(0.5, 4.0, 3)
-        hi = pts.max(0) + rng.uniform(0.5, 4.0, 3)
-        lo[2] = 0.0
-        hi[2] = max(hi[2], 3.0)
-        refl = float(rng.uniform(0.3, 0.8))
-        room = Room(tuple(lo), tuple(hi), {s: refl for s in ("floor", "ceiling", "west", "east", "south", "north")})
-    traj = Trajectory(st.t_s, st.position_m)
-    x = propagate(p1m, traj, [mic[None, :]], sample_rate_hz=sample_rate_hz, n_samples=n, speed_of_sound_m_s=343.0,
-                  source_t0_s=t_off - lead_s, out_t0_s=t_off, room=room, reflections=room is not None)[0][0]
-    amb = acoustics.coloured_noise(rng, n, sample_rate_hz, slope_db_oct=float(rng.uniform(-5, -2)))[0]
-    x = x + acoustics.spl_to_rms_pa(float(rng.uniform(40, 55))) * amb
-    x = x + acoustics.spl_to_rms_pa(float(rng.uniform(35, 40))) * rng.standard_normal(n)
-    if rng.uniform() < 0.3:
-        f = float(rng.choice([300.0, 600.0, 900.0]))
-        t = np.arange(n) / sample_rate_hz
-        x = x + acoustics.spl_to_rms_pa(float(rng.uniform(50, 65))) * math.sqrt(2) * np.sin(2 * np.pi * f * t + rng.uniform(0, 6.3))
-    if rng.uniform() < 0.2:
-        sp = acoustics.speech_like(float(rng.uniform(55, 65)), sample_rate_hz=sample_rate_hz, n_samples=n, rng=rng)
-        x = x + sp / float(rng.uniform(1.5, 4.0))
-    return x
-
-
-def sim_clips(profiles: Sequence, seeds: Sequence[int], *, duration_s: float, spec: FeatureSpec, tag: str) -> list[Clip]:
-    out = []
-    for p in profiles:
-        for s in seeds:
-            # one seed stream per (profile, seed): renders differ between profiles and splits
-            seed = int(np.random.SeedSequence([s, sum(map(ord, p.name))]).generate_state(1)[0])
-            x = render_sim_clip(p, seed, duration_s=duration_s, sample_rate_hz=spec.sample_rate_hz)
-            out.append(Clip(p.name, f"sim-{tag}/{p.name}/{s}", x, spec.sample_rate_hz))
-    return out
-
-
 # --------------------------------------------------------------------------------------
 # The whole run
 # --------------------------------------------------------------------------------------
@@ -483,18 +339,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sim", action="store_true", help="add simulator renders of the profiles")
     ap.add_argument("--profiles", default="", help="comma-separated profile names for --sim (default: all)")
     ap.add_argument("--exclude", default="", help="comma-separated profiles left out of training (rendered as unknown tests)")
-    ap.add_argument("--sim-train", type=int, default=24, help="training renders per profile")
+    ap.add_argument("--sim-train", type=int, default=32, help="training renders per profile")
     ap.add_argument("--sim-cal", type=int, default=6, help="calibration renders per profile")
     ap.add_argument("--sim-test", type=int, default=10, help="held-out test renders per profile")
     ap.add_argument("--sim-clip-s", type=float, default=3.0, help="length of one render in seconds")
     ap.add_argument("--out", type=Path, required=True, help="output .onnx (the .json goes beside it)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--epochs", type=int, default=30)
-    ap.add_argument("--hidden", type=int, default=32)
+    ap.add_argument("--hidden", type=int, default=48)
     ap.add_argument("--copies", type=int, default=2, help="augmented copies per training clip")
     ap.add_argument("--background", type=int, default=-1,
                     help="training clips of 'no drone' sound (a _background class answered as unknown); "
                          "default: as many as a drone class has")
+    ap.add_argument("--others", type=int, default=-1,
+                    help="renders of made-up drones unlike the profiles, as _background (outlier exposure); "
+                         "default: twice a profile's training renders (with --sim)")
     ap.add_argument("--quantile", type=float, default=0.99, help="calibration quantile of the unknown-distance threshold")
     args = ap.parse_args(argv)
     if args.clips is None and not args.sim:
@@ -522,15 +381,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         train += sim_clips(profiles, tr, duration_s=args.sim_clip_s, spec=spec, tag="train")
         cal += sim_clips(profiles, ca, duration_s=args.sim_clip_s, spec=spec, tag="cal")
         test += sim_clips(profiles, te, duration_s=args.sim_clip_s, spec=spec, tag="test")
+        n_others = args.others if args.others >= 0 else 2 * args.sim_train
+        if n_others:
+            fakes = other_drones(profiles, np.random.default_rng([args.seed, 77]), n_others + 2 * max(1, n_others // 4))
+            k = max(1, n_others // 4)
+            train += sim_clips(fakes[:n_others], [base + 300], duration_s=args.sim_clip_s, spec=spec, tag="train", label=BACKGROUND)
+            cal += sim_clips(fakes[n_others:n_others + k], [base + 600], duration_s=args.sim_clip_s, spec=spec, tag="cal", label=BACKGROUND)
+            test += sim_clips(fakes[n_others + k:], [base + 900], duration_s=args.sim_clip_s, spec=spec, tag="test", label=BACKGROUND)
         if excl:
             unknown_test += sim_clips([load_drone(n) for n in excl], te, duration_s=args.sim_clip_s, spec=spec, tag="test")
         print(f"simulator: {len(train) + len(cal) + len(test) + len(unknown_test)} renders of {args.sim_clip_s:g} s "
               f"in {time.perf_counter() - t0:.1f} s")
         sources["sim"] = {"profiles": [p.name for p in profiles], "excluded": excl, "train_seeds": [tr.start, tr.stop],
                           "calibration_seeds": [ca.start, ca.stop], "test_seeds": [te.start, te.stop],
-                          "clip_s": args.sim_clip_s}
+                          "clip_s": args.sim_clip_s, "other_drones": n_others}
     n_bg = args.background if args.background >= 0 else max(
-        sum(c.label == lb for c in train) for lb in {c.label for c in train})
+        sum(c.label == lb for c in train) for lb in {c.label for c in train} - {BACKGROUND})
     train, cal, test = with_background(train, cal, test, rng, n_train=n_bg,
                                        duration_s=args.sim_clip_s if args.sim else 2.0, spec=spec)
     sources["background_clips"] = n_bg
