@@ -21,6 +21,9 @@ from aim_mav.mavlink.clock import SimulatedClock
 from aim_mav.mavlink.frames import cov_enu_to_ned, enu_to_ned
 
 mavsdk = pytest.importorskip("mavsdk")
+if int(mavsdk.__version__.split(".")[0]) < 4:  # 2.x/3.x drive a mavsdk_server process over gRPC instead
+    pytest.skip(f"needs mavsdk >= 4 (in-process core with MavlinkDirect), found {mavsdk.__version__}",
+                allow_module_level=True)
 
 
 def _free_udp_port() -> int:
