@@ -78,7 +78,7 @@ class PaperFilter:
         self.z_dyn = 0.0        # integrated climb (for eq. 6)
         self.s_dyn = 0.0        # integrated horizontal path length (for eq. 5)
         self._hist: dict[str, deque] = {}
-        self._track: deque = deque(maxlen=40)
+        self._leg_start: np.ndarray | None = None
         self._prev_motion = "hover"
         self._velocity = np.zeros(3)
 
@@ -150,15 +150,18 @@ class PaperFilter:
                     self.best = 0
             for h in self.hyps:
                 h.kf.update(z.reshape(3, 1), R=rr)
-        # --- heading from the LoS track in horizontal flight
-        self._track.append((t_e, self.position.copy(), motion, meas is not None))
-        if motion == "horizontal" and meas is not None and len(self._track) >= 10:
-            t0, p0, m0, l0 = self._track[-10]
-            d = self.position - p0
-            if m0 == "horizontal" and l0 and math.hypot(d[0], d[1]) > 0.3:
+        # --- heading from the LoS track in horizontal flight: the direction from where this
+        # LoS stretch of the leg began to here
+        if motion == "horizontal" and meas is not None:
+            if self._leg_start is None:
+                self._leg_start = self.position.copy()
+            d = self.position - self._leg_start
+            if math.hypot(d[0], d[1]) > 1.0:
                 hd = math.atan2(d[1], d[0])
                 for h in self.hyps:
                     h.heading_rad = hd
+        else:
+            self._leg_start = None
         return swapped
 
     def _coordinates(self, t_h: float, motion: str, los) -> tuple[np.ndarray, np.ndarray] | None:

@@ -245,6 +245,7 @@ class Tracker:
         self.speed = SpeedIntegrator(drone)
         self.yaw = YawIntegrator()
         self._route = None if aids.route_m is None else np.asarray(aids.route_m, dtype=float)
+        self._route_seg = 0
         # bookkeeping
         self._t_last: float | None = None
         self._n_updates = 0
@@ -830,7 +831,7 @@ class Tracker:
         if np.isfinite(z_alt):
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
-            n1, n2, foot = _route_normal(self._route, f.position)
+            n1, n2, foot, self._route_seg = _route_normal(self._route, f.position, self._route_seg)
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
             f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
@@ -900,9 +901,17 @@ class Tracker:
         )
 
 
-def _route_normal(route: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Two unit normals of the nearest route segment at p, and the foot of the perpendicular."""
-    a, b = route[:-1], route[1:]
+def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Two unit normals of the route segment the drone is on, the foot of the perpendicular,
+    and that segment's index.
+
+    The drone follows the route in order: only the current segment ``seg`` and the next one
+    are candidates (a closed route meets itself at its start, where "nearest segment" alone
+    would pick the last leg), so progress is monotonic.
+    """
+    seg = int(min(max(seg, 0), route.shape[0] - 2))
+    hi = min(seg + 2, route.shape[0] - 1)
+    a, b = route[seg:hi], route[seg + 1 : hi + 1]
     ab = b - a
     L2 = np.maximum((ab**2).sum(1), 1e-12)
     s = np.clip(((p[None, :] - a) * ab).sum(1) / L2, 0.0, 1.0)
@@ -913,4 +922,4 @@ def _route_normal(route: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndar
     n1 = np.cross(t, ref)
     n1 /= np.linalg.norm(n1)
     n2 = np.cross(t, n1)
-    return n1, n2, foot[k]
+    return n1, n2, foot[k], seg + k

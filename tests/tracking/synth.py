@@ -159,6 +159,7 @@ class SynthConfig:
     doa_sigma_xy: float = 0.013           # ~0.75 deg
     p_outlier: float = 0.02
     nlos_bias_rad: float = 0.12           # rms of the wandering NLoS offset (~7 deg)
+    nlos_bias_tau_s: float = 1.0          # its correlation time
     nlos_sigma_xy: float = 0.07           # erratic NLoS jitter (~4 deg)
     nlos_p_outlier: float = 0.1
     nlos_level_drop_db: float = 12.0
@@ -232,7 +233,7 @@ def synthesize(
     t_emit = np.zeros((n_w, n_a))
     bias = rng.normal(0.0, cfg.nlos_bias_rad, (n_a, 2))
     windows: list[list[Observation]] = []
-    rho = np.exp(-WINDOW_S / 1.0)
+    rho = np.exp(-WINDOW_S / cfg.nlos_bias_tau_s)
     for w, th in enumerate(t_hear):
         obs = []
         silent = any(a <= th < b for a, b in cfg.silent)

@@ -1,8 +1,8 @@
 """The tracker end to end on synthetic observations: accuracy, classification, NLoS, time stamps.
 
 Figures (seeded synthetic suite, see synth.py), measured when these tolerances were set:
-one 6-mic array, 10 m square, take-off aid: mean 3-D error ~1.8 m (aim);
-four corner arrays with NLoS intervals: ~0.07 m (aim).
+one 6-mic array, 10 m square, take-off aid: mean 3-D error ~0.47 m (aim; paper mode ~4.3 m);
+four corner arrays with NLoS intervals, no aid: ~0.06 m (aim).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def test_one_array_square_accuracy_and_motion(square_one_array):
     trk, ests = run_tracker(run, aids=takeoff(run))
     err = errors(run, ests)
     assert len(err) == len(run.windows)          # one estimate per update from the first fix on
-    assert err.mean() < 2.5                      # measured ~1.8 m (paper, real data: 1.43 m)
+    assert err.mean() < 0.8                      # measured ~0.47 m (the paper, on real data: 1.43 m)
     ok = [e.motion == run.truth.motion_at(e.t_s) for w, e in ests if e is not None and run.los[w].all()]
     assert np.mean(ok) >= 0.90
 
@@ -58,7 +58,7 @@ def test_four_array_fusion_accuracy_and_nlos_detection(square_four_arrays):
         if e is not None:
             errs.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
     assert trk.summary().fix_source == "triangulation"
-    assert np.mean(errs) < 0.3                   # measured ~0.07 m
+    assert np.mean(errs) < 0.3                   # measured ~0.06 m
     assert tp / (tp + fp) >= 0.8 and tp / (tp + fn) >= 0.8
 
 

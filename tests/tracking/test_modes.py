@@ -1,0 +1,75 @@
+"""Paper mode (Algorithm 1) against the default mode; aids; the yaw hypotheses of Algorithm 1."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aim_mav.config import load_drone
+from aim_mav.tracking import Aids, TrackerConfig
+from aim_mav.tracking.geometry import ArrayPose
+from aim_mav.tracking.paper_filter import PaperFilter
+from tests.tracking.synth import placement
+from tests.tracking.test_tracker import errors, run_tracker, takeoff
+
+
+def test_paper_mode_runs_and_default_is_better(square_one_array):
+    run = square_one_array
+    _, aim = run_tracker(run, aids=takeoff(run))
+    trk, paper = run_tracker(run, mode="paper", aids=takeoff(run))
+    e_aim, e_paper = errors(run, aim), errors(run, paper)
+    assert len(e_paper) == len(run.windows)       # one estimate per update in paper mode too
+    assert np.isfinite(e_paper).all()
+    assert e_aim.mean() <= 1.1 * e_paper.mean()   # measured: aim ~0.47 m, paper ~4.3 m
+    assert trk.summary().mode == "paper"
+
+
+def test_altitude_aid_and_route_aid_help(square_one_array):
+    run = square_one_array
+    base = errors(run, run_tracker(run, aids=takeoff(run))[1]).mean()
+    alt = (run.truth.t_s, run.truth.pos_m[:, 2])
+    e_alt = errors(run, run_tracker(run, aids=Aids(altitude_source=alt))[1])
+    assert e_alt.mean() < 0.5                     # measured ~0.26 m, without any take-off point
+    route = np.array([[1, 1, 0.3], [1, 1, 1.5], [11, 1, 1.5], [11, 11, 1.5], [1, 11, 1.5], [1, 1, 1.5]], float)
+    tk = takeoff(run).takeoff_m
+    e_route = errors(run, run_tracker(run, aids=Aids(takeoff_m=tk, route_m=route))[1])
+    assert e_route.mean() < 0.5 * base            # measured ~0.14 m vs ~0.47 m
+    # a callable altitude source that knows nothing (nan) changes nothing and does not crash
+    e_nan = errors(run, run_tracker(run, aids=Aids(takeoff_m=tk, altitude_source=lambda t: float("nan")))[1])
+    assert abs(e_nan.mean() - base) < 1e-9
+
+
+def test_algorithm1_yaw_hypotheses_cached_in_nlos_and_resolved_in_los():
+    """Heading east; a 90 deg yaw of unknown sign in NLoS; 5 m flown in NLoS; LoS returns north."""
+    drone = load_drone("dji_mini2")
+    pf = PaperFilter(np.array([0.0, 0.0, 1.5]), np.eye(3) * 0.01, 0.0, drone, TrackerConfig())
+    pf.hyps[0].heading_rad = 0.0
+    t, dt = 0.0, 0.05
+    kw = dict(heard=True, a_z_m_s2=0.0, accel_m_s2=0.0, c_m_s=343.0)
+
+    def step(motion, speed=0.0, yaw=0.0, los=()):
+        nonlocal t
+        t += dt
+        return pf.step(t, motion=motion, speed_m_s=speed, yaw_abs_rad=yaw, los=list(los), t_h=t, **kw)
+
+    for k in range(40):
+        step("yaw", yaw=math.radians(90.0) * (k + 1) / 40)
+    step("hover", yaw=math.radians(90.0))
+    assert len(pf.hyps) == 2
+    assert sorted(round(math.degrees(h.heading_rad)) for h in pf.hyps) == [-90, 90]
+    for _ in range(100):                          # 5 s at 1 m/s, NLoS: both hypotheses dead-reckon
+        step("horizontal", speed=1.0)
+    ys = sorted(float(h.kf.x[1, 0]) for h in pf.hyps)
+    assert ys[0] < -4.5 and ys[1] > 4.5
+    before = pf.position.copy()
+    arr = ArrayPose(placement("a1", (-3.0, 0.0, 0.0)))
+    truth = np.array([0.0, 5.0, 1.5])
+    u = arr.to_array(truth - arr.centre_m)
+    u /= np.linalg.norm(u)
+    swapped = False
+    for _ in range(5):
+        swapped |= step("hover", los=[(arr, u, 0.01)])
+    assert len(pf.hyps) == 1
+    assert np.linalg.norm(pf.position - truth) < 0.5
+    assert swapped == (before[1] < 0)             # the output jumped iff the wrong one was reported
