@@ -128,3 +128,36 @@ def test_mock_autopilot_process_and_replay_end_to_end(recording, tmp_path):
     d = json.loads(report.read_text())
     assert d["accepted"] == {"ODOMETRY": 300} and d["n_rejected"] == 0 and d["rate_window_ok"]
     assert "accepted 300, rejected 0" in out
+
+
+def test_replay_signed_with_gcs_and_message_choice(recording, tmp_path):
+    import time
+
+    from .mavwire import Listener
+
+    key = tmp_path / "key"
+    key.write_bytes(bytes(range(100, 132)))
+    qgc = Listener()
+    try:
+        with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot", signing_key=key.read_bytes()) as ap:
+            assert main(["replay", str(recording), "--mavlink", ap.connect_url, "--gcs", qgc.url,
+                         "--messages", "odometry,vision_speed", "--signing-key", str(key), "--wait-s", "3"]) == 0
+            time.sleep(0.2)
+            r = ap.report()
+        got = qgc.pump(0.3)
+    finally:
+        qgc.close()
+    assert r.accepted == {"ODOMETRY": 300, "VISION_SPEED_ESTIMATE": 300} and r.n_rejected == 0
+    assert r.unsigned_rejected == 0 and r.heartbeats_received >= 1
+    adsb = [x for x in got if x.get_type() == "ADSB_VEHICLE"]
+    assert adsb and not [x for x in got if x.get_type() == "ODOMETRY"]   # markers to the GCS, nav to the autopilot
+    assert got and all(x.get_msgbuf()[2] & 0x01 for x in got)             # signed (incompat flag) on every link
+
+
+def test_audit_gps_input_mode():
+    from aim_mav.mavlink.params import audit
+
+    f = {x.param: x for x in audit({"AHRS_EKF_TYPE": 3, "GPS1_TYPE": 1, "EK3_SRC1_POSXY": 3}, "ardupilot",
+                                   mode="gps_input")}
+    assert f["GPS1_TYPE"].severity == "blocker" and f["GPS1_TYPE"].set_to == "14"
+    assert f["EK3_SRC1_POSXY"].severity == "ok"
