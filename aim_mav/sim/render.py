@@ -4,8 +4,9 @@ Signal chain (all in pascal): flight model (:func:`aim_mav.sim.flight.fly`) -> r
 sound at 1 m (:func:`aim_mav.sim.acoustics.rotor_sound`) -> propagation to every
 microphone (:func:`aim_mav.sim.propagation.propagate`: moving source, image sources,
 obstacles) + interferers through the same propagation + diffuse ambient noise + mic
-self-noise. The recording clock starts at t = 0 at the first sample; the source is
-rendered from ``-LEAD_S`` so that sound emitted before t = 0 is already on its way.
+self-noise. The recording clock starts at t = 0 at the first sample; the sources are
+rendered from before t = 0 (the longest first-order path over c, at least ``LEAD_S``) so
+that sound emitted before t = 0 is already on its way.
 
 Random streams are spawned from one ``numpy.random.SeedSequence(seed)``: the same seed
 gives the same recording, bit for bit.
@@ -35,7 +36,7 @@ from aim_mav.sim.scenario import Scenario
 
 __all__ = ["render", "render_audio", "render_source", "check_geometry", "RenderResult", "LEAD_S", "TRUTH_RATE_HZ"]
 
-LEAD_S = 0.3          # source rendered from -LEAD_S: covers paths up to ~100 m
+LEAD_S = 0.3          # minimum lead-in of the sources (s); larger sites get more
 TRUTH_RATE_HZ = 100.0
 
 
@@ -85,6 +86,23 @@ def check_geometry(scn: Scenario, state: FlightState) -> None:
                           f"t={state.t_s[i]:.2f} s", AimWarning, stacklevel=3)
 
 
+def _lead_s(scn: Scenario, duration_s: float, c: float) -> float:
+    """How long before t = 0 the sources must start: the longest first-order path / c.
+
+    Bounded by the farthest flight point (and interferer) from any microphone, plus two
+    room diagonals for image paths; at least LEAD_S.
+    """
+    st = fly(list(scn.plan), scn.drone, start_m=scn.start_m, start_yaw_deg=scn.start_yaw_deg, params=scn.flight,
+             duration_s=duration_s)
+    pts = np.vstack([st.position_m[:: max(1, st.t_s.size // 2000)]] + [np.asarray([i.position_m]) for i in scn.noise.interferers])
+    mics = np.vstack([a.mics_site_m() for a in scn.site.arrays])
+    far = float(np.max(np.linalg.norm(pts[:, None, :] - mics[None, :, :], axis=-1)))
+    room = scn.site.room
+    if room is not None and scn.reflections:
+        far += 2.0 * float(np.linalg.norm(np.subtract(room.max_m, room.min_m)))
+    return max(LEAD_S, far / c + 0.05)
+
+
 def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], None] | None = None) -> RenderResult:
     """Simulate ``scn`` in memory (no files); see :func:`render` for the files."""
     ss = np.random.SeedSequence(seed)
@@ -93,12 +111,13 @@ def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], No
     dur = _duration(scn)
     n = int(round(dur * fs))
     c = speed_of_sound_m_s(scn.temperature_c)
-    state = fly(list(scn.plan), scn.drone, start_m=scn.start_m, start_yaw_deg=scn.start_yaw_deg, params=scn.flight,
-                rng=r_fly, t_start_s=-LEAD_S - 0.05, duration_s=dur + 0.05)
-    check_geometry(scn, state)
-    n_src = int(round((dur + LEAD_S) * fs))
-    src = rotor_sound(state.t_s, state.rotor_bpf_hz, scn.drone, sample_rate_hz=fs, t0_s=-LEAD_S, n_samples=n_src, rng=r_rotor)
     site = scn.site
+    lead = _lead_s(scn, dur, c)
+    state = fly(list(scn.plan), scn.drone, start_m=scn.start_m, start_yaw_deg=scn.start_yaw_deg, params=scn.flight,
+                rng=r_fly, t_start_s=-lead - 0.05, duration_s=dur + 0.05)
+    check_geometry(scn, state)
+    n_src = int(round((dur + lead) * fs))
+    src = rotor_sound(state.t_s, state.rotor_bpf_hz, scn.drone, sample_rate_hz=fs, t0_s=-lead, n_samples=n_src, rng=r_rotor)
     groups = [a.mics_site_m() for a in site.arrays]
     n_sources = 1 + len(scn.noise.interferers)
     done = [0]
@@ -107,13 +126,13 @@ def render_audio(scn: Scenario, *, seed: int = 0, progress: Callable[[float], No
         if progress is not None:
             progress(min(1.0, (done[0] + frac) / n_sources) * 0.95)
 
-    kw = dict(sample_rate_hz=fs, n_samples=n, speed_of_sound_m_s=c, source_t0_s=-LEAD_S, room=site.room,
+    kw = dict(sample_rate_hz=fs, n_samples=n, speed_of_sound_m_s=c, source_t0_s=-lead, room=site.room,
               obstacles=site.obstacles, reflections=scn.reflections, air_absorption=scn.air_absorption)
     outs = propagate(src, Trajectory(state.t_s, state.position_m), groups, progress=sub, **kw)
     for it in scn.noise.interferers:
         done[0] += 1
         if it.kind == "tone":
-            s = tone(it.frequency_hz, it.spl_1m_db, sample_rate_hz=fs, t0_s=-LEAD_S, n_samples=n_src, rng=r_intf)
+            s = tone(it.frequency_hz, it.spl_1m_db, sample_rate_hz=fs, t0_s=-lead, n_samples=n_src, rng=r_intf)
         elif it.kind == "band":
             s = band_noise(it.frequency_hz, it.bandwidth_hz, it.spl_1m_db, sample_rate_hz=fs, n_samples=n_src, rng=r_intf)
         else:
