@@ -102,7 +102,11 @@ def _floor(p: np.ndarray, bin_hz: float, lo_bin: int, hi_bin: int, *, padded: bo
     kth = int(0.3 * (width - 1))
     vals = np.partition(blocks, kth, axis=1)[:, kth] / (0.41 if padded else 0.357)
     centres = lo_bin + width * (np.arange(n_blocks) + 0.5)
-    floor = np.interp(np.arange(len(p)), centres, vals)
+    floor = np.empty(len(p))
+    a, b = max(0, lo_bin), min(len(p), lo_bin + n_blocks * width + width)
+    floor[:a] = vals[0]
+    floor[b:] = vals[-1]
+    floor[a:b] = np.interp(np.arange(a, b), centres, vals)
     return np.maximum(floor, 1e-300)
 
 
@@ -234,30 +238,35 @@ def estimate_bpf(
     return BpfEstimate(bpf, (fa, fb), (la, lb), quality)
 
 
-def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[list, list, list, list]:
-    """Per harmonic with two strong peaks near k f0: their per-harmonic fundamentals and amplitudes."""
-    lows, highs, wl, wh = [], [], [], []
-    for k in range(1, config.n_harmonics + 1):
-        if k * f0 > config.max_freq_hz:
-            break
-        r = min(config.max_split, 0.45 / k)
-        m = np.abs(peaks.freq_hz - k * f0) <= r * k * f0
-        if m.sum() < 2:
-            continue
-        fk = peaks.freq_hz[m]
-        pk = peaks.power[m]
-        order = np.argsort(pk)[::-1]
-        a, b = order[0], order[1]
-        if 10 * np.log10(pk[b] / pk[a]) < config.split_min_level_db or peaks.snr_db[m][b] < config.split_snr_db:
-            continue
-        if abs(fk[a] - fk[b]) < max(1.2 * peaks.lobe_hz, k * config.min_split_hz):
-            continue
-        (f_lo, p_lo), (f_hi, p_hi) = sorted([(fk[a], pk[a]), (fk[b], pk[b])])
-        lows.append(f_lo / k)
-        highs.append(f_hi / k)
-        wl.append(np.sqrt(p_lo))
-        wh.append(np.sqrt(p_hi))
-    return lows, highs, wl, wh
+def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per harmonic with two strong peaks near k f0: their per-harmonic fundamentals and amplitudes.
+
+    Harmonic k's window is ``|f - k f0| <= min(max_split, 0.45 / k) k f0``; its two strongest
+    peaks count when the weaker is within ``split_min_level_db`` of the stronger, at least
+    ``split_snr_db`` above the noise, and the two are resolved (>= the main-lobe half-width
+    2/T and >= k min_split_hz apart). Returns (f_low/k, f_high/k, amp_low, amp_high) arrays.
+    """
+    empty = np.zeros(0)
+    if len(peaks.freq_hz) < 2:
+        return empty, empty, empty, empty
+    kk = np.arange(1, config.n_harmonics + 1, dtype=float)
+    kk = kk[kk * f0 <= config.max_freq_hz]
+    half = np.minimum(config.max_split, 0.45 / kk) * kk * f0
+    inside = np.abs(peaks.freq_hz[None, :] - (kk * f0)[:, None]) <= half[:, None]
+    pw = np.where(inside, peaks.power[None, :], 0.0)
+    order = np.argsort(pw, axis=1)
+    ia, ib = order[:, -1], order[:, -2]
+    rows = np.arange(len(kk))
+    pa, pb = pw[rows, ia], pw[rows, ib]
+    fa, fb = peaks.freq_hz[ia], peaks.freq_hz[ib]
+    ok = (pb > 0) & (pb >= pa * 10 ** (config.split_min_level_db / 10)) & (peaks.snr_db[ib] >= config.split_snr_db)
+    ok &= np.abs(fa - fb) >= np.maximum(peaks.lobe_hz, kk * config.min_split_hz)
+    lo_is_a = fa < fb
+    f_lo = np.where(lo_is_a, fa, fb) / kk
+    f_hi = np.where(lo_is_a, fb, fa) / kk
+    a_lo = np.sqrt(np.where(lo_is_a, pa, pb))
+    a_hi = np.sqrt(np.where(lo_is_a, pb, pa))
+    return f_lo[ok], f_hi[ok], a_lo[ok], a_hi[ok]
 
 
 def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[float, float], tuple[float, float]] | None:
@@ -268,14 +277,14 @@ def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[f
     ``+-0.45 f0 / k``-wide around each harmonic hold both families up to k ~ 0.45 f0 / (dF/2).
     """
     lows, highs, wl, wh = _split_pairs(peaks, f0, config)
-    if not lows:
+    if len(lows) == 0:
         return None
     mid = 0.5 * (np.average(lows, weights=wl) + np.average(highs, weights=wh))
     if abs(mid - f0) > 0.5:
         lows, highs, wl, wh = _split_pairs(peaks, float(mid), config)
     if len(lows) < 2:
         return None
-    lows_a, highs_a, wl_a, wh_a = map(np.asarray, (lows, highs, wl, wh))
+    lows_a, highs_a, wl_a, wh_a = lows, highs, wl, wh
     med_l, med_h = np.median(lows_a), np.median(highs_a)
     agree = (np.abs(lows_a - med_l) <= config.split_tolerance_hz) & (np.abs(highs_a - med_h) <= config.split_tolerance_hz)
     if agree.sum() < 2:
@@ -332,9 +341,10 @@ class BpfAnalyzer:
         p, bin_hz = bpf_spectrum(buf, self.fs, pad_factor=self.config.pad_factor, window=self._window)
         self.last_power, self.last_n = p, len(buf)
         lo, hi = self.search_hz
-        peaks = find_peaks(p, bin_hz, len(buf), lo_hz=0.45 * lo, hi_hz=min(self.config.max_freq_hz, 0.45 * self.fs), snr_db=self.config.peak_snr_db)
+        top_hz = min(self.config.max_freq_hz, 0.45 * self.fs, (self.config.n_harmonics + 0.5) * hi)
+        peaks = find_peaks(p, bin_hz, len(buf), lo_hz=0.45 * lo, hi_hz=top_hz, snr_db=self.config.peak_snr_db)
         self.last_peaks = peaks
-        self.last_band = (max(1, int(0.45 * lo / bin_hz)), int(min(self.config.max_freq_hz, 0.45 * self.fs) / bin_hz))
+        self.last_band = (max(1, int(0.45 * lo / bin_hz)), int(top_hz / bin_hz))
         est = estimate_bpf(peaks, search_hz=self.search_hz, config=self.config, previous_hz=self._prev, n_blades=self.n_blades)
         if np.isfinite(est.bpf_hz):
             self._prev, self._prev_age = est.bpf_hz, 0

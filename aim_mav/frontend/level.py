@@ -7,7 +7,8 @@ windowed spectrum by Parseval: ``mean(x^2) ~= 2 sum_band |X_k|^2 / (n_fft sum w^
 
 SNR: tonal power of the BPF family's matched harmonic peaks (each a Hann main lobe of
 1.5 bins equivalent noise bandwidth of the unpadded window) over the noise-floor power
-in the same band, in dB; ``nan`` when no tone was found.
+in the BPF analysis band (0.45 x the lowest searched BPF up to (n_harmonics + 0.5) x the
+highest, capped at 8 kHz), in dB; ``nan`` when no tone was found.
 
 Input checks (defined behaviour for bad input, each a flag on the Observation):
 ``"nan"`` non-finite samples are replaced by 0 (a channel more than half non-finite is

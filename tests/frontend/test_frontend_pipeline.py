@@ -57,7 +57,7 @@ def test_snr_of_harmonics_in_white_noise(rng, snr):
 
     t = np.arange(FS) / FS
     x = sum(10 ** (-3 * k / 20) * np.sin(2 * np.pi * 330 * k * t + k) for k in range(1, 9))
-    band = (8000 - 90) / (FS / 2)  # the SNR band: 0.45 x the search floor .. 8 kHz
+    band = (8.5 * 520 - 0.45 * 200) / (FS / 2)  # the SNR band: 0.45 x search floor .. (K + 0.5) x search top
     x = x + rng.standard_normal(FS) * np.sqrt(np.mean(x**2) / 10 ** (snr / 10) / band)
     an = BpfAnalyzer(FS, search_hz=(200, 520))
     v = []
