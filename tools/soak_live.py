@@ -23,6 +23,7 @@ or RSS grew by 5 % or more (the issue's soak criteria).
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import sys
 import tempfile
 import time
@@ -86,6 +87,36 @@ def from_manifest(path: str, array_id: str | None) -> tuple[np.ndarray, object]:
     return to_int16_frames(x).T.copy(), arr.placement
 
 
+def _feed_forever(fd: int, frames: np.ndarray, speed: float) -> None:
+    """The fake device, in its own process (a real array does not share our GIL or CPU
+    scheduling with the capture): loops the recording into the FIFO until terminated."""
+    feeder = FifoFeeder(fd, frames, sample_rate_hz=RATE_HZ, chunk_frames=BLOCK, loop=True, speed=speed).start()
+    feeder._thread.join()
+
+
+class Samples:
+    """Preallocated float64 store (a Python list of floats would itself grow RSS ~1 MB
+    per 30 000 windows and be mistaken for a leak)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.x = np.full(capacity, np.nan)
+        self.n = 0
+        self.mark = 0
+
+    def add(self, v: float) -> None:
+        if self.n < self.x.size:
+            self.x[self.n] = v
+            self.n += 1
+
+    def interval(self) -> np.ndarray:
+        out = self.x[self.mark : self.n]
+        self.mark = self.n
+        return out
+
+    def all(self) -> np.ndarray:
+        return self.x[: self.n]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--minutes", type=float, default=30.0)
@@ -96,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frontend", action="store_true", help="run the front end on every window")
     ap.add_argument("--report-s", type=float, default=30.0)
     ap.add_argument("--seed", type=int, default=20261214)
+    ap.add_argument("--feeder-thread", action="store_true",
+                    help="feed the fake device from a thread of this process (default: its own process)")
     args = ap.parse_args(argv)
 
     rng = np.random.default_rng(args.seed)
@@ -119,8 +152,14 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="aim-soak-") as tmp, \
             fake_alsa_arrays(tmp, [FakeArray("aimsoak_array", geom.device_channels)]) as fds:
-        feeder = FifoFeeder(fds["aimsoak_array"], np.ascontiguousarray(src.T), sample_rate_hz=RATE_HZ,
-                            chunk_frames=BLOCK, loop=True, speed=args.speed).start()
+        frames = np.ascontiguousarray(src.T)
+        if args.feeder_thread:
+            feeder = FifoFeeder(fds["aimsoak_array"], frames, sample_rate_hz=RATE_HZ,
+                                chunk_frames=BLOCK, loop=True, speed=args.speed).start()
+        else:
+            feeder = multiprocessing.get_context("fork").Process(
+                target=_feed_forever, args=(fds["aimsoak_array"], frames, args.speed), daemon=True)
+            feeder.start()
         cap = ArrayCapture(placement, sample_rate_hz=RATE_HZ, blocksize_frames=BLOCK,
                            stall_timeout_s=max(0.2, 0.2 / args.speed))
         hop = cap.n_hop
@@ -136,10 +175,9 @@ def main(argv: list[str] | None = None) -> int:
         last_index = -1
         dropped = corrupt = windows = 0
         gaps: Counter[str] = Counter()
-        lat_all: list[float] = []
-        lat_int: list[float] = []
-        fe_all: list[float] = []
-        fe_int: list[float] = []
+        cap_windows = int(args.minutes * 60 * args.speed * RATE_HZ / hop * 1.1) + 100
+        lat = Samples(cap_windows)
+        fe_t = Samples(cap_windows if frontend is not None else 1)
         rss_first = None
         rss_last = rss_mb()
         cpu0 = time.process_time()
@@ -160,11 +198,11 @@ def main(argv: list[str] | None = None) -> int:
                         want = np.concatenate([want, ref[:, : n_win - want.shape[1]]], axis=1)
                     if not np.array_equal(item.frame, want):
                         corrupt += 1
-                    lat_int.append(item.latency_s)
+                    lat.add(item.latency_s)
                     if frontend is not None:
                         t_fe = time.perf_counter()
                         frontend.process(item.t_s, item.frame)
-                        fe_int.append(time.perf_counter() - t_fe)
+                        fe_t.add(time.perf_counter() - t_fe)
                 elif isinstance(item, CaptureGap):
                     gaps[item.reason] += 1
                     print(f"  gap at t_s={item.t_s:.3f}: {item.reason} {item.detail}", flush=True)
@@ -173,33 +211,34 @@ def main(argv: list[str] | None = None) -> int:
                     rss_last = rss_mb()
                     if rss_first is None:
                         rss_first = rss_last
-                    lat_all += lat_int
-                    fe_all += fe_int
-                    _row(time.monotonic() - t0, windows, dropped, corrupt, gaps, cap, rss_last, lat_int, fe_int)
-                    lat_int, fe_int = [], []
-            lat_all += lat_int
-            fe_all += fe_int
+                    _row(time.monotonic() - t0, windows, dropped, corrupt, gaps, cap, rss_last, lat.interval(),
+                         fe_t.interval() if frontend is not None else None)
             stats = cap.stats()
         cpu = time.process_time() - cpu0
         wall = time.monotonic() - t0
-        feeder.stop()
+        if args.feeder_thread:
+            feeder.stop()
+        else:
+            feeder.terminate()
+            feeder.join(2.0)
     rss_end = rss_mb()
     if rss_first is None:
         rss_first = rss_end
     growth = 100.0 * (rss_end - rss_first) / rss_first
-    lat = np.array(lat_all) * 1e3
+    lat_ms = lat.all() * 1e3
     print()
     print(f"wall {wall:.1f} s, audio {windows * hop / RATE_HZ:.1f} s, windows {windows}, dropped {dropped}, "
           f"corrupt {corrupt}, gaps {dict(gaps) or 0}")
     print(f"callbacks {stats.callbacks}, input overflows {stats.input_overflows}, ring overruns "
           f"{stats.ring_overruns}, stalls {stats.stalls}, reopens {stats.reopens}")
     print(f"RSS first report {rss_first:.1f} MB -> end {rss_end:.1f} MB: growth {growth:+.2f} % (limit < 5 %)")
-    if lat.size:
-        print(f"capture latency (last sample in callback -> window available): median {np.median(lat):.3f} ms, "
-              f"p95 {np.percentile(lat, 95):.3f} ms, max {lat.max():.3f} ms over {lat.size} windows")
-    print(f"process CPU {cpu:.1f} s over {wall:.1f} s wall ({100 * cpu / wall:.1f} % of one core, feeder included)")
-    if fe_all:
-        fe = np.array(fe_all)
+    if lat_ms.size:
+        print(f"capture latency (last sample in callback -> window available): median {np.median(lat_ms):.3f} ms, "
+              f"p95 {np.percentile(lat_ms, 95):.3f} ms, max {lat_ms.max():.3f} ms over {lat_ms.size} windows")
+    where = "feeder included" if args.feeder_thread else "feeder process not included"
+    print(f"process CPU {cpu:.1f} s over {wall:.1f} s wall ({100 * cpu / wall:.1f} % of one core, {where})")
+    if fe_t.n and frontend is not None:
+        fe = fe_t.all()
         hop_s = hop / RATE_HZ
         print(f"front end: median {np.median(fe) * 1e3:.2f} ms per {hop_s * 1e3:.0f} ms window -> headroom "
               f"{hop_s / np.median(fe):.1f}x real time (p95 {np.percentile(fe, 95) * 1e3:.2f} ms)")
@@ -209,8 +248,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _row(t, windows, dropped, corrupt, gaps, cap, rss, lat_int, fe_int) -> None:
-    lat = np.array(lat_int) * 1e3 if lat_int else np.array([np.nan])
-    fe = f"{np.median(fe_int) * 1e3:9.2f}" if fe_int else f"{'-':>9}"
+    lat = lat_int * 1e3 if lat_int.size else np.array([np.nan])
+    fe = f"{np.median(fe_int) * 1e3:9.2f}" if fe_int is not None and fe_int.size else f"{'-':>9}"
     st = cap.stats()
     print(f"{t:7.0f} {windows:8d} {dropped:7d} {corrupt:7d} {sum(gaps.values()):5d} {st.input_overflows:4d} "
           f"{rss:7.1f} {np.median(lat):10.3f} {np.percentile(lat, 95):10.3f} {np.max(lat):10.3f} {fe}", flush=True)
