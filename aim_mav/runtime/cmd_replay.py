@@ -4,10 +4,8 @@ Tracks a recording and streams the track over MAVLink through
 :class:`aim_mav.mavlink.Bridge`: external navigation to the autopilot, ADSB_VEHICLE to
 ground stations (``--gcs``), a tlog of both directions.
 
-STAND-IN: the tracker does not exist yet. :func:`estimates_for_recording` is the one place
-that turns a recording into estimates; for now it reads the recording's ``truth.csv`` and
-adds seeded Gaussian noise (and says so in a log line). The coordinator swaps its body for
-the tracker; nothing else here changes. ``--track TRACK.csv`` streams an existing track CSV
+:func:`estimates_for_recording` turns a recording into estimates with the same front end
+and tracker as ``aim-mav track``. ``--track TRACK.csv`` streams an existing track CSV
 (what ``aim-mav track`` writes) instead.
 
 Without ``--realtime`` the bridge runs on a simulated clock driven by the estimates' times:
@@ -36,46 +34,19 @@ log = logging.getLogger(__name__)
 
 
 def estimates_for_recording(
-    manifest_path: str | Path, *, rate_hz: float = 30.0, sigma_xy_m: float = 0.10, sigma_z_m: float = 0.20,
-    seed: int = 0,
+    manifest_path: str | Path, *, mode: str = "aim", drone: str | None = None,
 ) -> Iterator[Estimate]:
-    """Estimates for a recording. STAND-IN until the tracker lands: truth.csv + seeded noise.
+    """The tracker's estimates for a recording, one per update, as the windows are processed.
 
-    Position = truth (linear interpolation at ``rate_hz``) + N(0, diag(sigma_xy^2, sigma_xy^2,
-    sigma_z^2)); velocity = the truth's central difference + N(0, 0.1^2); covariance = the
-    noise's own diag; ``los`` True, quality 0.9, status "tracking". Deterministic for a seed.
+    Front end and tracker as ``aim-mav track`` runs them (:func:`aim_mav.runtime.pipeline.iter_track`);
+    the drone profile comes from ``drone``, the manifest, or identification.
     """
-    from aim_mav.config import load_manifest
-    from aim_mav.errors import ConfigError
-    from aim_mav.formats import read_truth
-    from aim_mav.records import Estimate
+    from aim_mav.audio import open_recording
+    from aim_mav.runtime.pipeline import iter_track, resolve_drone
 
-    manifest = load_manifest(manifest_path)
-    if manifest.truth_csv is None:
-        raise ConfigError(
-            f"{manifest_path}: no truth.csv beside the manifest; until the tracker lands, replay needs a simulated "
-            "recording (aim-mav simulate) or --track TRACK.csv"
-        )
-    log.warning("replay: tracker not available yet; streaming truth.csv + seeded noise (seed %d) as the stand-in "
-                "estimates for %s", seed, manifest_path)
-    truth = read_truth(manifest.truth_csv)
-    if len(truth.t_s) < 2:
-        raise ConfigError(f"{manifest.truth_csv}: needs at least 2 rows")
-    rng = np.random.default_rng(seed)
-    ts = np.arange(truth.t_s[0], truth.t_s[-1], 1.0 / rate_hz)
-    pos = truth.position_at(ts)
-    vel = np.gradient(pos, ts, axis=0) if len(ts) > 1 else np.zeros_like(pos)
-    sig_v = 0.1
-    cov = np.diag([sigma_xy_m**2, sigma_xy_m**2, sigma_z_m**2, sig_v**2, sig_v**2, sig_v**2])
-    noise_p = rng.normal(0.0, [sigma_xy_m, sigma_xy_m, sigma_z_m], size=pos.shape)
-    noise_v = rng.normal(0.0, sig_v, size=vel.shape)
-    motions = truth.motion_at(ts)
-    for i, t in enumerate(ts):
-        yield Estimate(
-            t_s=float(t), position_m=tuple(float(x) for x in pos[i] + noise_p[i]),
-            velocity_m_s=tuple(float(x) for x in vel[i] + noise_v[i]), covariance=cov,
-            motion=motions[i], los=True, quality=0.9,  # type: ignore[arg-type]
-        )
+    rec = open_recording(manifest_path)
+    profile, _ = resolve_drone(rec, override=drone)
+    yield from iter_track(rec, profile, mode=mode)  # type: ignore[arg-type]
 
 
 def estimates_from_track(track_csv: str | Path, *, velocity_sigma_m_s: float = 0.3) -> Iterator[Estimate]:
@@ -110,7 +81,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key (32 bytes or 64 hex characters)")
     p.add_argument("--rate-hz", type=float, default=45.0, help="maximum external-nav rate, 20..50 Hz (default 45)")
     p.add_argument("--wait-s", type=float, default=10.0, help="how long to wait for the autopilot (default 10 s)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the stand-in noise")
+    p.add_argument("--mode", choices=["aim", "paper"], default="aim", help="tracker mode (as in aim-mav track)")
+    p.add_argument("--drone", default=None, help="drone profile (overrides the manifest)")
 
 
 def _origin(args: argparse.Namespace, manifest_origin):
@@ -140,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
     if origin is None:
         log.warning("replay: no geodetic origin (manifest 'origin' or --origin): no SET_GPS_GLOBAL_ORIGIN, no ADSB "
                     "markers; an autopilot EKF then has no global position")
-    estimates = estimates_from_track(args.track) if args.track else estimates_for_recording(args.manifest, seed=args.seed)
+    estimates = estimates_from_track(args.track) if args.track else estimates_for_recording(args.manifest, mode=args.mode, drone=args.drone)
     messages = tuple(m.strip() for m in args.messages.split(",")) if args.messages else None
     outputs = [OutputSpec(u, role="autopilot") for u in args.mavlink] + [OutputSpec(u, role="gcs") for u in args.gcs]
     key = load_signing_key(args.signing_key) if args.signing_key else None

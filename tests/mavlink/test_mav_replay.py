@@ -1,4 +1,4 @@
-"""``aim-mav replay``: a recording (truth + seeded noise stand-in) or a track CSV, to a mock autopilot."""
+"""``aim-mav replay``: a tracked recording or a track CSV, to a mock autopilot."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from aim_mav.cli import main
-from aim_mav.errors import ConfigError
+from aim_mav.errors import AudioFormatError
 from aim_mav.formats import write_track
 from aim_mav.mavlink.mock import MockAutopilot
 from aim_mav.mavlink.tlog import read_tlog
@@ -19,7 +19,7 @@ from .conftest import estimates_from_truth, make_truth
 @pytest.fixture
 def recording(tmp_path, origin):
     make_truth(tmp_path / "truth.csv", duration_s=10.0)
-    (tmp_path / "a1.wav").write_bytes(b"")  # the stand-in never opens audio
+    (tmp_path / "a1.wav").write_bytes(b"")  # only --track streams run on this fixture
     m = {
         "sample_rate_hz": 48000,
         "origin": {"lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg, "alt_m": origin.alt_m},
@@ -31,23 +31,46 @@ def recording(tmp_path, origin):
     return path
 
 
-def test_stand_in_is_seeded_and_close_to_truth(recording, caplog):
-    a = list(estimates_for_recording(recording, seed=3))
-    b = list(estimates_for_recording(recording, seed=3))
-    assert "stand-in" in caplog.text
-    assert len(a) == 300 and [x.position_m for x in a] == [x.position_m for x in b]
-    from aim_mav.formats import read_truth
-
-    truth = read_truth(recording.parent / "truth.csv")
-    err = np.array([x.position_m for x in a]) - truth.position_at([x.t_s for x in a])
-    assert np.std(err[:, 0]) == pytest.approx(0.10, rel=0.2)
-    assert np.std(err[:, 2]) == pytest.approx(0.20, rel=0.2)
+@pytest.fixture
+def track_300(tmp_path, rng, truth):
+    """A 10 s, 30 Hz track CSV of the fixture flight (truth + noise): 300 estimates."""
+    path = tmp_path / "track300.csv"
+    write_track(path, estimates_from_truth(truth, rng, t_end_s=10.0))
+    return path
 
 
-def test_replay_to_mock_all_accepted_with_tlog(recording, tmp_path, capsys):
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    """A real, short simulated recording (the default scenario's first 8 s)."""
+    import dataclasses
+
+    from aim_mav.sim import load_scenario, render
+
+    scn = dataclasses.replace(load_scenario("default"), duration_s=8.0)
+    return render(scn, tmp_path_factory.mktemp("rendered"), seed=5)
+
+
+def test_replay_streams_what_the_tracker_estimates(rendered, tmp_path, capsys):
+    from aim_mav.runtime.pipeline import track_recording
+
+    tracked = track_recording(rendered).estimates
+    streamed = list(estimates_for_recording(rendered))
+    assert [e.position_m for e in streamed] == [e.position_m for e in tracked] and len(tracked) >= 150
+    with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot") as ap:
+        assert main(["replay", str(rendered), "--mavlink", ap.connect_url, "--wait-s", "3"]) == 0
+        import time
+
+        time.sleep(0.2)
+        r = ap.report()
+    assert r.n_rejected == 0 and r.accepted["VISION_POSITION_ESTIMATE"] >= 0.95 * len(tracked)
+    assert f"of {len(tracked)} estimates sent" in capsys.readouterr().out
+
+
+def test_replay_to_mock_all_accepted_with_tlog(recording, track_300, tmp_path, capsys):
     tlog = tmp_path / "r.tlog"
     with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot") as ap:
-        rc = main(["replay", str(recording), "--mavlink", ap.connect_url, "--tlog", str(tlog), "--wait-s", "3"])
+        rc = main(["replay", str(recording), "--mavlink", ap.connect_url, "--track", str(track_300), "--tlog", str(tlog),
+                   "--wait-s", "3"])
         import time
 
         time.sleep(0.2)
@@ -79,8 +102,7 @@ def test_replay_errors(recording, tmp_path, capsys):
     assert "no autopilot heartbeat within 0 s" in capsys.readouterr().err
     assert main(["replay", str(recording), "--mavlink", "udpout:127.0.0.1:9", "--origin", "north"]) == 2
     assert "expected LAT,LON,ALT" in capsys.readouterr().err
-    (recording.parent / "truth.csv").unlink()
-    with pytest.raises(ConfigError, match="no truth.csv beside the manifest"):
+    with pytest.raises(AudioFormatError, match=r"a1.wav: not a readable WAV file"):
         next(estimates_for_recording(recording))
 
 
@@ -103,7 +125,7 @@ def test_replay_realtime_paces_the_stream(recording, tmp_path, rng, truth):
     assert 25.0 < r.rates_hz["VISION_POSITION_ESTIMATE"] < 35.0
 
 
-def test_mock_autopilot_process_and_replay_end_to_end(recording, tmp_path):
+def test_mock_autopilot_process_and_replay_end_to_end(recording, track_300, tmp_path):
     """The two verbs as users run them: a mock-autopilot process, replay pointed at it."""
     import json
     import socket
@@ -121,7 +143,7 @@ def test_mock_autopilot_process_and_replay_end_to_end(recording, tmp_path):
     try:
         assert "listening on" in p.stdout.readline()
         assert main(["replay", str(recording), "--mavlink", f"udpout:127.0.0.1:{port}", "--flavor", "px4",
-                     "--wait-s", "4"]) == 0
+                     "--track", str(track_300), "--wait-s", "4"]) == 0
         out, _ = p.communicate(timeout=20)
     finally:
         p.kill()
@@ -130,7 +152,7 @@ def test_mock_autopilot_process_and_replay_end_to_end(recording, tmp_path):
     assert "accepted 300, rejected 0" in out
 
 
-def test_replay_signed_with_gcs_and_message_choice(recording, tmp_path):
+def test_replay_signed_with_gcs_and_message_choice(recording, track_300, tmp_path):
     import time
 
     from .mavwire import Listener
@@ -140,7 +162,7 @@ def test_replay_signed_with_gcs_and_message_choice(recording, tmp_path):
     qgc = Listener()
     try:
         with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot", signing_key=key.read_bytes()) as ap:
-            assert main(["replay", str(recording), "--mavlink", ap.connect_url, "--gcs", qgc.url,
+            assert main(["replay", str(recording), "--mavlink", ap.connect_url, "--gcs", qgc.url, "--track", str(track_300),
                          "--messages", "odometry,vision_speed", "--signing-key", str(key), "--wait-s", "3"]) == 0
             time.sleep(0.2)
             r = ap.report()
