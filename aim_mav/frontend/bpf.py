@@ -186,7 +186,7 @@ def estimate_bpf(
     nh = config.n_harmonics
     if len(peaks.freq_hz) == 0:
         return BpfEstimate(float("nan"))
-    strongest = np.argsort(peaks.snr_db)[::-1][:12]
+    strongest = np.argsort(peaks.snr_db)[::-1][:8]
     cands = (peaks.freq_hz[strongest][:, None] / np.arange(1, nh + 1)[None, :]).ravel()
     cands = cands[(cands >= lo) & (cands <= hi)]
     if previous_hz is not None and lo <= previous_hz <= hi:
@@ -200,9 +200,16 @@ def estimate_bpf(
         scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
     i = int(np.argmax(scores))
     f0 = float(cands[i])
+    memo: dict[float, tuple[float, np.ndarray, np.ndarray]] = {}
+
+    def sal(f: float) -> tuple[float, np.ndarray, np.ndarray]:
+        if f not in memo:
+            memo[f] = _salience(peaks, f, nh, config.max_freq_hz)
+        return memo[f]
+
     # octave guard (i): promote a shaft line (no odd harmonics) to its double
     for _ in range(2):
-        s, idx, z = _salience(peaks, f0, nh, config.max_freq_hz)
+        s, idx, z = sal(f0)
         pw = np.where(idx >= 0, peaks.power[np.maximum(idx, 0)], 0.0)
         odd = pw[2::2].sum()    # k = 3, 5, 7
         even = pw[1::2].sum()   # k = 2, 4, 6, 8
@@ -217,10 +224,10 @@ def estimate_bpf(
             near = np.abs(cands / previous_hz - 1.0) < 0.06
             if near.any():
                 j = np.nonzero(near)[0][np.argmax(scores[near])]
-                best_s = _salience(peaks, f0, nh, config.max_freq_hz)[0]
+                best_s = sal(f0)[0]
                 if scores[j] >= config.continuity_ratio * best_s:
                     f0 = float(cands[j])
-    s, idx, z = _salience(peaks, f0, nh, config.max_freq_hz)
+    s, idx, z = sal(f0)
     have = idx >= 0
     if not have.any():
         return BpfEstimate(float("nan"))

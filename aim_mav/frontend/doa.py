@@ -25,12 +25,21 @@ Direction: least squares over all pairs of ``D v = -c tau`` with ``D`` the rows
 ``tan(alpha) = tau_42 / tau_31``, ``sin(phi) = (c/d) sqrt(tau_42^2 + tau_31^2)``
 (:func:`doa_eq2`; tested equal to :func:`ls_doa`).
 
-Refinement (on by default, it earns its cost: a few hundred microseconds for roughly
-half the error): the steered response power of all pairs over the whole drone band,
-``J(v) = sum_ij R_ij(tau_ij(v))``, is maximised by Newton steps in ``v`` from the least-
-squares start, with exact derivatives of the continuous GCC (no grid, no interpolation
-bias). Above the per-pair aliasing limits the joint response still has one peak near the
-start, so the higher harmonics and rotor broadband sharpen the direction.
+SRP-PHAT refinement (on by default; it earns its cost, tools/bench_doa.py: ~0.3 ms more
+per frame than least squares alone for a 5-10x smaller per-frame error, 0.1-0.5 deg
+instead of 1-5 deg): the steered response power of all pairs over the 1-12 kHz band,
+``J(v) = sum_ij R_ij(tau_ij(v))``, starts from the better of the least-squares answer and
+a coarse grid over the in-plane direction (``|v| <= 1``, step 0.08, the GCC tables read
+by linear interpolation), then is maximised by Newton steps in ``v`` with exact
+derivatives of the continuous GCC (no fine grid, no interpolation bias). Above the
+per-pair aliasing limits the joint response still has one peak near the start, so the
+higher harmonics and the rotor broadband sharpen the direction, and a reflection that
+misleads a few pairs' peaks does not move the joint maximum much.
+
+Quality: ``sharpness`` is the normalised steered response at the answer (1: every pair
+and bin in phase; ~0 for unrelated noise), ``residual_s`` the rms distance from each
+pair's fitted TDoA to its own nearest GCC peak; ``quality = sqrt(sharpness) *
+exp(-(residual / 0.25 sample)^2)``.
 """
 
 from __future__ import annotations
@@ -300,6 +309,8 @@ class DoaEstimator:
         i0 = np.clip(np.floor(lag).astype(int), 0, 2 * self.lmax - 1)
         self.grid_frac = lag - i0
         self.grid_i0 = i0 + (2 * self.lmax + 1) * np.arange(len(self.pairs))[None, :]
+        every = np.arange(len(self.pairs))
+        self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
 
     def spectra(self, frame: np.ndarray) -> np.ndarray:
         """Hann-windowed spectra of the DC-free frame, drone band only [shape=(n_mics, n_bins)]."""
@@ -311,20 +322,19 @@ class DoaEstimator:
 
         Returns None when the live microphones cannot span the plane.
         """
-        pairs_ok = np.ones(len(self.pairs), bool)
-        if live is not None:
-            pairs_ok = live[self.pairs[:, 0]] & live[self.pairs[:, 1]]
-        sel = np.nonzero(pairs_ok)[0]
-        if len(sel) < 2:
-            return None
-        p = self.pairs[sel]
-        c_hat = _phat(spec[p[:, 0]] * np.conj(spec[p[:, 1]]), self.config.phat_beta)
+        if live is None or live.all():
+            sel, p0, p1, cw, ml, cn, d = self._all
+        else:
+            sel = np.nonzero(live[self.pairs[:, 0]] & live[self.pairs[:, 1]])[0]
+            if len(sel) < 2:
+                return None
+            p0, p1 = self.pairs[sel, 0], self.pairs[sel, 1]
+            cw, ml, cn, d = self.coarse_w[sel], self.max_lag[sel], self.coarse_norm[sel], self.diff_m[sel]
+        c_hat = _phat(spec[p0] * np.conj(spec[p1]), self.config.phat_beta)
         # per-pair peaks, band-limited below each pair's aliasing limit
-        lag, height = _table_peaks(((c_hat * self.coarse_w[sel]) @ self.lag_exp_all).real, self.lmax,
-                                   self.max_lag[sel], self.coarse_norm[sel])
+        lag, height = _table_peaks(((c_hat * cw) @ self.lag_exp_all).real, self.lmax, ml, cn)
         tau = lag / self.fs
         wts = np.clip(height, 0.02, 1.0) ** 2
-        d = self.diff_m[sel]
         try:
             _, _, v = ls_doa(d, tau, self.c, weights=wts)
         except AudioFormatError:
@@ -340,7 +350,7 @@ class DoaEstimator:
         # sharpness: the normalised steered response at the answer (1: every pair and bin in
         # phase); residual: rms distance from each pair's fitted TDoA to its own nearest GCC
         # peak (one Newton step on the pair's GCC, whole band)
-        sharp = float(np.clip(j / (len(sel) * len(self.bins)), 0.0, 1.0))
+        sharp = float(np.clip(j / (len(sel) * len(self.fine)), 0.0, 1.0))
         off = np.where(h_tau < 0, -g_tau / np.where(h_tau < 0, h_tau, -1.0), 1.0 / self.fs)
         resid = float(np.sqrt(np.mean(np.minimum(np.abs(off), 2.0 / self.fs) ** 2)))
         # quality: coherence of the fit, discounted by the pair misfit (0.25 sample scale)

@@ -45,35 +45,36 @@ def check_input(
     """Clean one frame and name its defects (see the module docstring)."""
     flags: set[str] = set()
     n_mics, n = x.shape
-    finite = np.isfinite(x)
     bad_ch = np.zeros(n_mics, bool)
-    if not finite.all():
-        flags.add("nan")
-        bad_ch = finite.mean(axis=1) < 0.5
-        x = np.where(finite, x, 0.0)
+    if not np.isfinite(np.sum(x)):  # one pass: any NaN/inf makes the sum non-finite
+        finite = np.isfinite(x)
+        if not finite.all():
+            flags.add("nan")
+            bad_ch = finite.mean(axis=1) < 0.5
+            x = np.where(finite, x, 0.0)
+    if n == 0:
+        flags.update(("short", "silent"))
+        return InputCheck(np.zeros((n_mics, n_window)), np.zeros(n_mics, bool), 0, frozenset(flags))
+    mean = x.mean(axis=1, keepdims=True)
+    xc = x - mean
+    rms = np.sqrt(np.einsum("ij,ij->i", xc, xc) / n)
     if n < n_window:
         flags.add("short")
-        x = np.concatenate([x, np.zeros((n_mics, n_window - n))], axis=1)
-        n_eff = max(n, 1)
-    else:
-        n_eff = n
-    mean = x[:, :n_eff].mean(axis=1, keepdims=True) if n > 0 else np.zeros((n_mics, 1))
-    xc = x.copy()
-    xc[:, :n_eff] -= mean
-    rms = np.sqrt(np.mean(xc[:, :n_eff] ** 2, axis=1)) if n > 0 else np.zeros(n_mics)
+        xc = np.concatenate([xc, np.zeros((n_mics, n_window - n))], axis=1)
     if np.any(np.abs(mean[:, 0]) > 0.5 * rms + 1e-12 * p_ref):
         flags.add("dc_offset")
-    peak = np.max(np.abs(x[:, :n_eff]), axis=1) if n > 0 else np.zeros(n_mics)
-    if n > 0:
-        at_peak = np.mean(np.abs(x[:, :n_eff]) >= 0.999 * peak[:, None], axis=1)
-        if np.any((peak > 0) & (at_peak > clip_fraction) & (rms > 0)):
-            flags.add("clipped")
+    ax = np.abs(x)
+    peak = ax.max(axis=1)
+    at_peak = np.count_nonzero(ax >= 0.999 * peak[:, None], axis=1) / n
+    if np.any((peak > 0) & (at_peak > clip_fraction) & (rms > 0)):
+        flags.add("clipped")
     level = 20 * np.log10(np.maximum(rms, 1e-300) / p_ref)
     silent_ch = level < silence_db
     if silent_ch.all():
         flags.add("silent")
         return InputCheck(xc, ~silent_ch, 0, frozenset(flags))
-    med = np.median(level[~silent_ch]) if (~silent_ch).any() else -np.inf
+    alive = np.sort(level[~silent_ch])
+    med = 0.5 * (alive[(len(alive) - 1) // 2] + alive[len(alive) // 2])
     dead = bad_ch | silent_ch | (level < med + dead_mic_db) | (rms == 0)
     if dead.any() and n_mics > 1:
         flags.add("dead_mic")

@@ -7,10 +7,13 @@ continuity (:mod:`aim_mav.frontend.bpf`), and the band level and SNR
 (:mod:`aim_mav.frontend.level`) over the BPF frequency window.
 
 Latency: the DoA uses the window itself (its centre is ``window_s / 2`` behind the
-newest sample, 25 ms at 50 ms). With ``bpf.window_s`` longer than the window the BPF
-sees the last ``bpf.window_s`` seconds, whose centre lags by ``bpf.window_s / 2`` (e.g.
-100 ms for 0.2 s): the BPF then describes the rotor speeds ``(bpf.window_s -
-window_s) / 2`` earlier than the DoA of the same observation.
+newest sample, 25 ms at 50 ms). The BPF uses a longer frequency window, by default the
+last 0.1 s (``BpfConfig.window_s``): its centre lags the newest sample by 50 ms, so the
+BPF, level and SNR of an observation describe the rotors ``(0.1 - 0.05) / 2 = 25 ms``
+earlier than its DoA, and a BPF step shows fully only after 0.1 s. That is what splits
+two BPF families 15 Hz apart at 10 dB SNR (>= 95 % of windows, against 25-75 % with a
+50 ms frequency window; tools/bench_frontend.py). The tracker may treat the BPF as
+stamped ``t_s - 0.025``.
 """
 
 from __future__ import annotations
