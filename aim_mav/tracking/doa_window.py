@@ -94,7 +94,7 @@ class DoaHistory:
         t = self.t[idx]
         az = np.arctan2(u[:, 1], u[:, 0])
         el = np.arcsin(np.clip(u[:, 2], -1.0, 1.0))
-        sin_el0 = max(float(np.abs(u[:, 2]).mean()), 0.1)
+        sin_el0 = max(float(np.abs(u[:, 2]).sum()) / nk0, 0.1)
         cos_el0 = max(float(np.sqrt(1.0 - min(sin_el0, 1.0) ** 2)), 0.1)
         min_az, min_el = 1.35 * sigma_xy / cos_el0, 1.35 * sigma_xy / sin_el0
         keep = iqr_inliers(az, k=iqr_k, circular=True, min_iqr=min_az) & iqr_inliers(el, k=iqr_k, min_iqr=min_el)
@@ -106,19 +106,19 @@ class DoaHistory:
         self.fences = (ref_az, float(daz.min()), float(daz.max()), float(el[keep].min()), float(el[keep].max()),
                        min_az, min_el)
         uk, tk = u[keep], t[keep]
-        m = uk.mean(0)
+        m = uk.sum(0)
         m /= np.linalg.norm(m)
         e_az, e_el = tangent_basis(m)
         x = np.stack([uk @ e_az, uk @ e_el], axis=1)           # small angles, rad
         sin_el = max(abs(float(m[2])), 0.1)
         sig = np.array([sigma_xy, sigma_xy / sin_el])
-        tc = tk - tk.mean()
+        nk = x.shape[0]
+        tc = tk - float(tk.sum()) / nk
         stt = float(tc @ tc)
-        xm = x.mean(0)
+        xm = x.sum(0) / nk
         xc = x - xm
         slope = (tc @ xc) / stt if stt > 0 else np.zeros(2)
         resid = xc - tc[:, None] * slope
-        nk = x.shape[0]
         dof = max(nk - 2, 1)
         resid_rms = np.sqrt((resid**2).sum(0) / dof)
         resid_ratio = float(np.sqrt(np.mean((resid_rms / sig) ** 2)))
@@ -129,11 +129,12 @@ class DoaHistory:
         spread_az = float(np.sqrt((xc[:, 0] ** 2).mean()))
         # IQR-smoothed direction at the end of the window: mean of the last few inliers
         tail = max(3, min(7, nk))
-        ut = uk[-tail:].mean(0)
+        ut = uk[-tail:].sum(0)
         lev = self.level[idx]
         lev = lev[np.isfinite(lev)]
         sh = self.sharp[idx]
         sh = sh[np.isfinite(sh)]
+        nq = float(idx.size)
         return DoaWindowStats(
             n=int(nk),
             rate_rad_s=float(math.hypot(slope[0], slope[1])),
@@ -142,9 +143,9 @@ class DoaHistory:
             spread_rad=spread,
             spread_az_rad=spread_az,
             outlier_frac=float(1.0 - nk / nk0),
-            mean_quality=float(self.q[idx].mean()),
-            mean_sharpness=float(sh.mean()) if sh.size else float("nan"),
-            median_level_db=float(np.median(lev)) if lev.size else float("nan"),
+            mean_quality=float(self.q[idx].sum()) / nq,
+            mean_sharpness=float(sh.sum()) / sh.size if sh.size else float("nan"),
+            median_level_db=_median_small(lev),
             smoothed_unit=ut / np.linalg.norm(ut),
         )
 
@@ -163,3 +164,13 @@ class DoaHistory:
         span_el = max(emax - emin, 2.0 * min_el)
         return (dmin - widen * span_az <= d <= dmax + widen * span_az) and (
             emin - widen * span_el <= el <= emax + widen * span_el)
+
+
+def _median_small(x: np.ndarray) -> float:
+    """Median of a short array (nan if empty) without numpy's nan-checking overhead."""
+    n = x.size
+    if n == 0:
+        return float("nan")
+    s = np.sort(x)
+    h = n // 2
+    return float(s[h]) if n % 2 else 0.5 * float(s[h - 1] + s[h])
