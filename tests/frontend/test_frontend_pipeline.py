@@ -189,3 +189,31 @@ def test_cli_doa_writes_the_column_contract(tmp_path, scene):
     assert len(lines) == 1 + 10
     t, aid, az, el, q = lines[-1].split(",")
     assert aid == "a1" and abs(float(az) + 60.0) < 1.0 and abs(float(el) - 35.0) < 1.5 and 0 < float(q) <= 1
+
+
+def test_observe_gives_one_observation_per_array_and_window(tmp_path, scene):
+    from aim_mav.audio import open_recording, write_wav
+    from aim_mav.errors import ConfigError
+    from aim_mav.frontend import observe
+
+    g, x = scene
+    write_wav(tmp_path / "a1.wav", FS, x)
+    write_wav(tmp_path / "a2.wav", FS, x[::-1].copy())  # mics in reverse order: another direction
+    arrays = "".join(
+        f"  - id: {aid}\n    geometry: respeaker_6mic\n    position_m: [0, 0, 0]\n    yaw_deg: 0\n"
+        f"    wav: {aid}.wav\n    channels: [0, 1, 2, 3, 4, 5]\n" for aid in ("a1", "a2")
+    )
+    (tmp_path / "rec.yaml").write_text("sample_rate_hz: 48000\nspeed_of_sound_m_s: 343.0\nunits: pascal\n"
+                                       "drone: dji_mini2\narrays:\n" + arrays)
+    rec = open_recording(tmp_path / "rec.yaml")
+    out = list(observe(rec))
+    assert len(out) == 10
+    t, obs = out[-1]
+    assert t == pytest.approx(0.475) and [o.array_id for o in obs] == ["a1", "a2"]
+    assert synth.angle_error_deg(obs[0].doa.azimuth_rad, -60.0) < 1.0
+    assert synth.angle_error_deg(obs[1].doa.azimuth_rad, -60.0) > 10.0
+    assert all(abs(o.bpf.bpf_hz - 330.0) < 2.0 for o in obs)
+    (t, only), = list(observe(rec, window_s=0.5, hop_s=0.5, array_ids=["a2"]))
+    assert len(only) == 1 and only[0].array_id == "a2"
+    with pytest.raises(ConfigError, match="no array 'zz'"):
+        list(observe(rec, array_ids=["zz"]))
