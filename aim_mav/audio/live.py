@@ -222,7 +222,12 @@ class ArrayCapture:
     ``blocksize_frames`` is the PortAudio block (10 ms by default; smaller blocks cut
     latency, larger ones save CPU); ``ring_s`` how far the consumer may fall behind before
     audio is lost; ``dtype`` the sample type asked of the device (``int16`` is what the
-    ReSpeaker codecs deliver).
+    ReSpeaker codecs deliver). ``latency`` is PortAudio's suggested input latency:
+    ``"low"`` keeps the driver's period at one block, so a window is ready as soon as its
+    last block arrives; a larger value (e.g. ``0.1``) gives the driver more buffer against
+    overflows on a loaded host, but PortAudio then reads in larger periods (windows come
+    in bursts, up to a period late). The fake ALSA devices of
+    :mod:`aim_mav.audio.alsa_fake` need ``"low"``.
     """
 
     def __init__(
