@@ -29,7 +29,9 @@ its real ALSA path: each read of the capture stream reads the same number of fra
 
 The config is picked up through ``XDG_CONFIG_HOME`` (alsa-lib reads
 ``$XDG_CONFIG_HOME/alsa/asoundrc`` after ``/etc/asound.conf`` and ``~/.asoundrc``); setting
-``ALSA_CONFIG_PATH`` instead replaces alsa.conf and made PortAudio abort. PortAudio
+``ALSA_CONFIG_PATH`` instead replaces alsa.conf and made PortAudio abort. Should an older
+alsa-lib lack that hook, :func:`fake_alsa_arrays` falls back to ``$HOME/.asoundrc`` with
+``HOME`` pointed at the private folder (for this process, until the context ends). PortAudio
 enumerates devices once, so :func:`fake_alsa_arrays` re-initialises it
 (:func:`aim_mav.audio.devices.rescan`) on entry and on exit.
 """
@@ -194,6 +196,13 @@ class FifoFeeder:
                 self._stop.wait(delay)
 
 
+def _all_listed(devices: Sequence[FakeArray]) -> bool:
+    from aim_mav.audio.devices import list_input_devices
+
+    names = {d.name for d in list_input_devices()}
+    return all(d.name in names for d in devices)
+
+
 def _queued_bytes(fd: int) -> int:
     buf = array.array("i", [0])
     fcntl.ioctl(fd, termios.FIONREAD, buf, True)
@@ -241,10 +250,20 @@ def fake_alsa_arrays(directory: str | os.PathLike[str], devices: Sequence[FakeAr
             fds[d.name] = fd
             fifos.append(f)
         write_alsa_config(root, devices)
-        old = os.environ.get("XDG_CONFIG_HOME")
+        saved = {k: os.environ.get(k) for k in ("XDG_CONFIG_HOME", "HOME")}
         os.environ["XDG_CONFIG_HOME"] = str(root)
         try:
             rescan()
+            if not _all_listed(devices):
+                # alsa-lib older than the $XDG_CONFIG_HOME/alsa/asoundrc hook: ~/.asoundrc,
+                # with HOME pointed here for this process only.
+                (root / ".asoundrc").write_text((root / "alsa" / "asoundrc").read_text(), encoding="utf-8")
+                os.environ["HOME"] = str(root)
+                rescan()
+                if not _all_listed(devices):
+                    from aim_mav.audio.devices import DeviceError
+
+                    raise DeviceError(f"ALSA did not pick up the fake devices defined in {root / 'alsa' / 'asoundrc'}")
             yield fds
         finally:
             # EOF first: a stream thread still blocked in a read returns, so that
@@ -255,10 +274,11 @@ def fake_alsa_arrays(directory: str | os.PathLike[str], devices: Sequence[FakeAr
                 except OSError:
                     pass
             fds.clear()
-            if old is None:
-                os.environ.pop("XDG_CONFIG_HOME", None)
-            else:
-                os.environ["XDG_CONFIG_HOME"] = old
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
             rescan()
     finally:
         for fd in fds.values():
