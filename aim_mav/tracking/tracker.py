@@ -132,6 +132,7 @@ class TrackerConfig:
     level_nlos_sigma_db: float = 4.0       # NLoS: a diffracted path's level wanders more
     level_db_per_thrust_decade: float = 0.0  # loudness vs thrust (S = sum F^2); 0: not modelled
     level_sigma_db: float = 3.0            # per-window level scatter, for the radial-sign evidence
+    max_speed_m_s: float = 6.0             # horizontal speed bound (indoor flight)
     yaw_max_speed_m_s: float = 0.4         # acoustic speed above which "yaw" is read as horizontal
     hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
@@ -806,6 +807,11 @@ class Tracker:
 
         # ---- aids
         self._apply_aids(t_e, f)
+        # ---- physical bound on speed (an indoor drone): clamp the mean, keep the covariance
+        v = f.ekf.x[3:6, 0]
+        vh = math.hypot(v[0], v[1])
+        if vh > cfg.max_speed_m_s:
+            f.ekf.x[3:5, 0] *= cfg.max_speed_m_s / vh
         return used_los, nis_sum
 
     def _reacquire_from(self, t_h: float, per, f: AimFilter) -> None:
