@@ -143,11 +143,17 @@ def resolve_device(spec: str | int | None, *, geometry: str | None = None, what:
     if spec is None:
         if geometry is None:
             raise DeviceError(f"{what}: no device given and no geometry to recognise one by")
-        found = [d for d in devices if (k := recognise(d)) is not None and k.geometry == geometry]
+        known = [d for d in devices if (k := recognise(d)) is not None and k.geometry == geometry]
+        # a recognised device that cannot deliver the array's channels (a USB array on
+        # its 1-channel firmware) is not a candidate
+        found = [d for d in known if d.max_input_channels >= recognise(d).device_channels]
         if len(found) == 1:
             return found[0]
         if not found:
-            raise DeviceError(f"{what}: no connected device is recognised as {geometry}; set 'device:' in the site file{hint}")
+            extra = "".join(f"; '{d.name}' offers only {d.max_input_channels} channel(s){_firmware_hint(d)}" for d in known)
+            raise DeviceError(
+                f"{what}: no connected device is recognised as {geometry}{extra}; set 'device:' in the site file{hint}"
+            )
         raise DeviceError(
             f"{what}: {len(found)} devices are recognised as {geometry} "
             f"({', '.join(repr(d.name) for d in found)}); set 'device:' to tell them apart"

@@ -17,6 +17,7 @@ DEVICES = (
     FakeArray("aimtest_respeaker_usb", 6), # ReSpeaker USB v2.0, 6-ch firmware: mics 1-4
     FakeArray("aimtest2_seeed8mic", 8),    # a second 6-mic HAT on the same host
     FakeArray("aimtest_2ch", 2, exact_channels=True),  # a stereo device: too few channels
+    FakeArray("aimtest_respeaker_fw1", 1, exact_channels=True),  # USB v2.0 on its 1-channel firmware
 )
 
 

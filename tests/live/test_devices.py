@@ -30,6 +30,8 @@ def test_resolve_by_fragment_index_and_geometry(fake_arrays):
     usb = resolve_device("respeaker_USB")
     assert usb.name == "aimtest_respeaker_usb"
     assert resolve_device(str(usb.index)).name == usb.name
+    # the 1-channel-firmware USB array is recognised but not a candidate
+    assert recognise(by_name("aimtest_respeaker_fw1")).geometry == "respeaker_usb_v2"
     assert resolve_device(None, geometry="respeaker_usb_v2").name == usb.name
     assert resolve_device("aimtest_seeed8mic").name == "aimtest_seeed8mic"  # exact beats fragment of aimtest2_...
 
@@ -45,6 +47,8 @@ def test_missing_and_ambiguous_devices(fake_arrays):
         resolve_device(None, geometry="respeaker_6mic")
     with pytest.raises(DeviceError, match=r"no connected device is recognised as respeaker_4mic"):
         resolve_device(None, geometry="respeaker_4mic")
+    with pytest.raises(AudioFormatError, match=r"'aimtest_respeaker_fw1' offers 1 input channel; 5 needed.*6_channels_firmware"):
+        ArrayCapture(placement("aimtest_respeaker_fw1", "respeaker_usb_v2"))
     with pytest.raises(DeviceError, match=r"array a1: no input device named like 'gone'"):
         ArrayCapture(placement("gone"))
 
@@ -77,6 +81,10 @@ def test_devices_verb_lists_and_suggests_site_entries(fake_arrays, capsys):
     assert "ReSpeaker 6-Mic Circular Array HAT: geometry respeaker_6mic, 8 ch at 48000 Hz OK" in out
     assert "ReSpeaker USB Mic Array v2.0: geometry respeaker_usb_v2, 6 ch at 48000 Hz OK, mics on channels [1, 2, 3, 4]" in out
     assert 'device: "aimtest_respeaker_usb"' in out and "channels: [0, 1, 2, 3, 4, 5]" in out
+    assert ("[{}] aimtest_respeaker_fw1".format(by_name("aimtest_respeaker_fw1").index) in out
+            and "ReSpeaker USB Mic Array v2.0 (respeaker_usb_v2) but NOT usable" in out
+            and "offers 1 input channel; 6 needed (ReSpeaker USB Mic Array v2.0: needs the 6-channel 48 kHz firmware" in out)
+    assert 'device: "aimtest_respeaker_fw1"' not in out
     assert main(["devices", "--rate", "768000"]) == 0
     assert "NOT usable" in capsys.readouterr().out
 
