@@ -243,7 +243,7 @@ class Tracker:
         self._n_level = 2 * len(arrays) if config.use_level else 0
         self.classifier = MotionClassifier(self._motion_cfg)
         self.calib = ThrustCalibration(drone)
-        self.speed = SpeedIntegrator(drone)
+        self.speed = SpeedIntegrator(drone, max_speed_m_s=config.max_speed_m_s)
         self.yaw = YawIntegrator()
         self._route = None if aids.route_m is None else np.asarray(aids.route_m, dtype=float)
         self._route_seg = 0
@@ -357,7 +357,9 @@ class Tracker:
         # the DoA of a leg that has just started has not moved yet); reset in hover
         if heard and n_peaks >= 2:
             self._single_run = 0
-            self.speed.step(gamma, dt)
+            # uncalibrated, S_h is the profile's guess: a 1 % BPF error reads as a 10 deg tilt
+            if self.calib.calibrated:
+                self.speed.step(gamma, dt)
         elif heard:
             self._single_run += 1
             if self._single_run >= 5 and motion in ("hover", "vertical"):
