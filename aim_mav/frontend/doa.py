@@ -291,6 +291,8 @@ class DoaEstimator:
         fb = fb_all[self.fine]
         self.omega = 2 * np.pi * fb
         self.omega_sq = self.omega**2
+        self.omega32 = self.omega.astype(np.float32)
+        self.omega_sq32 = self.omega_sq.astype(np.float32)
         alias_hz = self.c / (2 * self.dist_m)
         top = np.minimum(alias_hz, config.coarse_max_hz)
         self.coarse_w = ((fb_all[None, :] <= top[:, None]) & (fb_all[None, :] >= config.coarse_min_hz)).astype(float)
@@ -342,7 +344,8 @@ class DoaEstimator:
         c_hat = c_hat[:, self.fine]
         if self.config.method == "srp":
             v = self._grid_start((c_hat @ self.lag_exp).real, sel, v)
-        v, j, g_tau, h_tau = self._refine(c_hat, d, v, self.config.refine_iterations if self.config.refine else 0)
+        parts = (c_hat.real.astype(np.float32), c_hat.imag.astype(np.float32))
+        v, j, g_tau, h_tau = self._refine(parts, d, v, self.config.refine_iterations if self.config.refine else 0)
         r = float(np.hypot(*v))
         if r > 1.0:
             v = v / r
@@ -374,19 +377,27 @@ class DoaEstimator:
         s_ls = float((full[rows, j0] * (1 - f) + full[rows, j0 + 1] * f).sum())
         return v_ls if s_ls >= srp[k] else self.grid_v[k].copy()
 
-    def _response(self, c_hat: np.ndarray, d: np.ndarray, v: np.ndarray) -> tuple:
-        """J(v), its gradient and Hessian in v, and per pair dR/dtau, d2R/dtau2 (exact, continuous GCC)."""
-        tau = -(d @ v) / self.c
-        e = c_hat * np.exp(1j * np.outer(tau, self.omega))
-        re = e.real
-        j = float(re.sum())
-        g_tau = -(e.imag @ self.omega)
-        h_tau = -(re @ self.omega_sq)
+    def _response(self, c_parts: tuple[np.ndarray, np.ndarray], d: np.ndarray, v: np.ndarray) -> tuple:
+        """J(v), its gradient and Hessian in v, and per pair dR/dtau, d2R/dtau2 (exact, continuous GCC).
+
+        ``c_parts`` = (Re, Im) of the PHAT cross-spectra in float32: the phases w tau are
+        below ~25 rad, where float32 cos/sin (vectorised, ~8x faster than complex exp) err
+        by ~2e-6 rad, far below what a frame resolves.
+        """
+        cr, ci = c_parts
+        tau = (-(d @ v) / self.c).astype(np.float32)
+        ph = np.multiply.outer(tau, self.omega32)
+        cs, sn = np.cos(ph), np.sin(ph)
+        re = cr * cs - ci * sn
+        im = cr * sn + ci * cs
+        j = float(re.sum(dtype=np.float64))
+        g_tau = -(im @ self.omega32).astype(float)
+        h_tau = -(re @ self.omega_sq32).astype(float)
         grad = -(d.T @ g_tau) / self.c
         hess = (d.T * h_tau) @ d / self.c**2
         return j, grad, hess, g_tau, h_tau
 
-    def _refine(self, c_hat: np.ndarray, d: np.ndarray, v0: np.ndarray, iterations: int) -> tuple:
+    def _refine(self, c_hat: tuple[np.ndarray, np.ndarray], d: np.ndarray, v0: np.ndarray, iterations: int) -> tuple:
         """Newton ascent of J(v) from v0; stops at a non-concave point, a fall or convergence.
 
         Returns (v, J, dR/dtau, d2R/dtau2) at the best point evaluated.
