@@ -209,7 +209,7 @@ def run_all(quick: bool = False, seed: int = 20261214) -> list[str]:
 
 def ours_diagonals():
     """The paper's front end on a 6-mic ring: GCC-PHAT on the three diagonal pairs only, LS."""
-    from aim_mav.frontend.doa import _gcc_peaks, _phat, ls_doa
+    from aim_mav.frontend.doa import _phat, _table_peaks, gcc_table, ls_doa
 
     g = load_geometry("respeaker_6mic")
     est = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=int(0.05 * FS), config=DoaConfig(method="ls", refine=False))
@@ -219,9 +219,8 @@ def ours_diagonals():
         spec = est.spectra(frame)
         p = est.pairs[diag]
         ch = _phat(spec[p[:, 0]] * np.conj(spec[p[:, 1]]), 1.0)
-        full = np.zeros((len(diag), est.n_fft // 2 + 1), complex)
-        full[:, est.bins] = ch * est.coarse_w[diag]
-        lag, _, _ = _gcc_peaks(full, est.n_fft, est.max_lag[diag], est.coarse_norm[diag])
+        table = gcc_table(ch * est.coarse_w[diag], est.lag_exp_all)
+        lag, _ = _table_peaks(table, est.lmax, est.max_lag[diag], est.coarse_norm[diag])
         az, el, _ = ls_doa(est.diff_m[diag], lag / FS, C)
         return az, el
 

@@ -172,11 +172,18 @@ def _phat(c: np.ndarray, beta: float) -> np.ndarray:
     return c / (mag + floor) ** beta
 
 
-def _gcc_table(cw: np.ndarray, n_fft: int, lmax: int) -> np.ndarray:
-    """GCC at integer lags -lmax..lmax of weighted cross-spectra [shape=(n_pairs, 2 lmax + 1)]."""
-    r = sfft.irfft(cw, n_fft, axis=-1)
-    idx = np.arange(-lmax, lmax + 1)
-    return r[:, idx % n_fft] * (n_fft / 2.0)
+def lag_phasors(omega_rad_s: np.ndarray, sample_rate_hz: float, lmax: int) -> np.ndarray:
+    """``exp(j w_f l / fs)`` for the band bins and lags -lmax..lmax [shape=(n_bins, 2 lmax + 1)]."""
+    return np.exp(1j * np.outer(omega_rad_s / sample_rate_hz, np.arange(-lmax, lmax + 1)))
+
+
+def gcc_table(c_hat: np.ndarray, phasors: np.ndarray) -> np.ndarray:
+    """GCC at integer lags: ``R(l) = sum_f Re[C_f exp(j w_f l / fs)]`` [shape=(n_pairs, n_lags)].
+
+    A matrix product over the band bins only (cheaper than an inverse FFT when the band
+    is a few hundred bins and the lags a few dozen); ``phasors`` from :func:`lag_phasors`.
+    """
+    return (c_hat @ phasors).real
 
 
 def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -192,28 +199,6 @@ def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarr
     delta = np.clip(delta, -0.5, 0.5)
     height = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(norm, 1e-300)
     return lags[k] + delta, height
-
-
-def _gcc_peaks(
-    cw: np.ndarray, n_fft: int, max_lag: np.ndarray, norm: np.ndarray, *, lmax: int | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Peak lag (fractional samples, parabola), normalised height and the lag table."""
-    if lmax is None:
-        lmax = int(np.ceil(max_lag.max())) + 2
-    seg = _gcc_table(cw, n_fft, lmax)
-    idx = np.arange(-lmax, lmax + 1)
-    lags = idx.astype(float)
-    allowed = np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0)
-    segm = np.where(allowed, seg, -np.inf)
-    k = np.argmax(segm, axis=1)
-    k = np.clip(k, 1, len(idx) - 2)
-    rows = np.arange(len(k))
-    y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
-    den = y0 - 2 * y1 + y2
-    delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
-    delta = np.clip(delta, -0.5, 0.5)
-    height = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(norm, 1e-300)
-    return lags[k] + delta, height, seg
 
 
 def gcc_phat(
@@ -235,14 +220,15 @@ def gcc_phat(
     x = np.stack([np.asarray(x_i, float), np.asarray(x_j, float)])
     n = x.shape[1]
     max_lag = max_tau_s * sample_rate_hz
-    n_fft = sfft.next_fast_len(n + 2 * int(np.ceil(max_lag)) + 4, real=True)
+    lmax = int(np.ceil(max_lag)) + 2
+    n_fft = sfft.next_fast_len(n + 2 * lmax, real=True)
     w = np.hanning(n + 2)[1:-1]
     spec = sfft.rfft((x - x.mean(axis=1, keepdims=True)) * w, n_fft, axis=-1)
     f = np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz)
-    band = ((f >= band_hz[0]) & (f <= band_hz[1])).astype(float)
-    cw = _phat(spec[0] * np.conj(spec[1]), phat_beta)[None, :] * band[None, :]
-    norm = np.array([band.sum()])
-    lag, h, _ = _gcc_peaks(cw, n_fft, np.array([max_lag]), norm)
+    k = np.nonzero((f >= band_hz[0]) & (f <= band_hz[1]))[0]
+    table = gcc_table(_phat(spec[0, k] * np.conj(spec[1, k]), phat_beta)[None, :],
+                      lag_phasors(2 * np.pi * f[k], sample_rate_hz, lmax))
+    lag, h = _table_peaks(table, lmax, np.array([max_lag]), np.array([float(len(k))]))
     return float(lag[0] / sample_rate_hz), float(h[0])
 
 
@@ -298,9 +284,7 @@ class DoaEstimator:
         self.coarse_w = ((fb_all[None, :] <= top[:, None]) & (fb_all[None, :] >= config.coarse_min_hz)).astype(float)
         self.coarse_norm = np.maximum(self.coarse_w.sum(axis=1), 1.0)
         self.lmax = int(np.ceil(self.max_lag.max())) + 2
-        lags = np.arange(-self.lmax, self.lmax + 1)
-        # GCC at integer lags straight from the band bins: R(l) = (2/n_fft) Re sum_f C_f e^{j w_f l / fs}
-        self.lag_exp_all = np.exp(1j * np.outer(2 * np.pi * fb_all / self.fs, lags))  # (n_bins, n_lags)
+        self.lag_exp_all = lag_phasors(2 * np.pi * fb_all, self.fs, self.lmax)  # (n_bins, n_lags)
         self.lag_exp = self.lag_exp_all[self.fine]
         step = config.grid_step
         gx = np.arange(-1.0, 1.0 + 1e-9, step)
@@ -334,7 +318,7 @@ class DoaEstimator:
             cw, ml, cn, d = self.coarse_w[sel], self.max_lag[sel], self.coarse_norm[sel], self.diff_m[sel]
         c_hat = _phat(spec[p0] * np.conj(spec[p1]), self.config.phat_beta)
         # per-pair peaks, band-limited below each pair's aliasing limit
-        lag, height = _table_peaks(((c_hat * cw) @ self.lag_exp_all).real, self.lmax, ml, cn)
+        lag, height = _table_peaks(gcc_table(c_hat * cw, self.lag_exp_all), self.lmax, ml, cn)
         tau = lag / self.fs
         wts = np.clip(height, 0.02, 1.0) ** 2
         try:
@@ -343,7 +327,7 @@ class DoaEstimator:
             return None
         c_hat = c_hat[:, self.fine]
         if self.config.method == "srp":
-            v = self._grid_start((c_hat @ self.lag_exp).real, sel, v)
+            v = self._grid_start(gcc_table(c_hat, self.lag_exp), sel, v)
         parts = (c_hat.real.astype(np.float32), c_hat.imag.astype(np.float32))
         v, j, g_tau, h_tau = self._refine(parts, d, v, self.config.refine_iterations if self.config.refine else 0)
         r = float(np.hypot(*v))

@@ -122,3 +122,17 @@ def test_quality_separates_a_drone_from_uncorrelated_noise(six_mic_scenes, rng):
     assert d.quality > 0.5 and n.quality < 0.1
     assert d.sharpness > 0.5 and n.sharpness < 0.1
     assert d.residual_s < 0.1 / FS < n.residual_s
+
+
+@pytest.mark.parametrize("name", ["respeaker_4mic", "respeaker_usb_v2"])
+def test_doa_on_the_four_mic_arrays(rng, name):
+    g = load_geometry(name)
+    est = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=2400)
+    az_err, el_err = [], []
+    for az, el in [(75.0, 25.0), (-140.0, 55.0)]:
+        x = synth.render(rng, g.mics_m, synth.direction(az, el) * 4.0, fs=FS, duration_s=0.25, c=C)
+        for _, fr in iter_frames(x, FS):
+            d = est.estimate(est.spectra(fr))
+            az_err.append(synth.angle_error_deg(d.azimuth_rad, az))
+            el_err.append(abs(np.degrees(d.elevation_rad) - el))
+    assert np.median(az_err) < 1.0 and np.median(el_err) < 1.5
