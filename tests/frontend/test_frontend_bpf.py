@@ -104,3 +104,18 @@ def test_single_family_at_10db_snr_is_not_split(rng):
     an = BpfAnalyzer(FS, search_hz=(200, 520), n_blades=2)
     est = [an.update(fr[0]) for _, fr in iter_frames(x, FS)]
     assert np.mean([e.n_peaks == 1 for e in est]) >= 0.95
+
+
+def test_continuity_keeps_the_track_when_the_odd_harmonics_vanish(rng):
+    # a 240 Hz BPF whose odd harmonics are 30 dB down looks like a shaft line of 480 Hz:
+    # alone, octave guard (i) promotes it; with the previous BPF at 241 Hz continuity wins
+    from aim_mav.frontend import bpf_spectrum, estimate_bpf, find_peaks
+
+    t = np.arange(4800) / FS
+    levels = {1: 0, 2: -3, 3: -30, 4: -6, 5: -30, 6: -9, 7: -30, 8: -12}
+    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * 240 * k * t + k) for k, lv in levels.items())
+    x = x + 1e-3 * rng.standard_normal(len(t))
+    p, bin_hz = bpf_spectrum(x, FS, pad_factor=2)
+    peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+    assert estimate_bpf(peaks, search_hz=(80, 1500)).bpf_hz == pytest.approx(480.0, abs=0.5)
+    assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=241.0).bpf_hz == pytest.approx(240.0, abs=0.3)
