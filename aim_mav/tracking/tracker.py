@@ -809,7 +809,17 @@ class Tracker:
 
         # ---- aids
         self._apply_aids(t_e, f)
-        # ---- physical bound on speed (an indoor drone): clamp the mean, keep the covariance
+        # ---- open side: a planar array cannot tell above from below its plane (DESIGN.md,
+        # "Directions"); the drone is on the open side of every array that hears it
+        for st, ob, u, sm, nlos in per:
+            if u is None and sm is None:
+                continue
+            n = st.pose.normal_site
+            side = float(n @ (f.position - st.pose.centre_m))
+            if side < 0.0:
+                f.ekf.x[0:3, 0] -= 2.0 * side * n
+                f.ekf.x[3:6, 0] -= 2.0 * float(n @ f.ekf.x[3:6, 0]) * n
+                # ---- physical bound on speed (an indoor drone): clamp the mean, keep the covariance
         v = f.ekf.x[3:6, 0]
         vh = math.hypot(v[0], v[1])
         if vh > cfg.max_speed_m_s:
