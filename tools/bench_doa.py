@@ -8,7 +8,10 @@ fractional delays (tests/frontend/frontend_synth.py), (b) a reverberant shoebox 
 with a static source, the array lying on the floor (2 cm up, its open side +z) or on a
 1 m stand (the floor echo then comes from below the array plane, which a planar array
 folds onto the open side: a bias no per-frame method removes); (c) the project's
-simulator (aim_mav.sim) in the same room with first-order reflections. Every method sees the same frames; errors are per frame (no tracking).
+simulator (aim_mav.sim) in the same room with first-order reflections. Every method sees the same frames (pyroomacoustics, at ~300 ms per frame, only the first
+frames of each scene; ours is also shown on exactly those); errors are per frame (no
+tracking). pyroomacoustics runs on its 2-degree grid with 512-point STFTs over the 50 ms
+frame, in its default 0.4-6 kHz band and in our 1-12 kHz band.
 
     python tools/bench_doa.py [--quick]
 """
@@ -142,7 +145,7 @@ def pra_method(name: str, grid_deg: float = 2.0, freq_range=(400.0, 6000.0)):
 
 def evaluate(methods: dict, scenes, *, frames_per_scene: int | None = None, pra_frames: int = 2):
     """{method: {'az': [...], 'el': [...], 'ms': [...], 'kind': [...]}} over the same frames."""
-    res = {k: {"az": [], "el": [], "ms": [], "kind": []} for k in methods}
+    res = {k: {"az": [], "el": [], "ms": [], "kind": [], "pra_frame": []} for k in methods}
     for kind, az, el, r, x in scenes:
         frames = list(iter_frames(x, FS))[:frames_per_scene]
         for i, (_, fr) in enumerate(frames):
@@ -155,6 +158,7 @@ def evaluate(methods: dict, scenes, *, frames_per_scene: int | None = None, pra_
                 res[name]["az"].append(synth.angle_error_deg(a, az))
                 res[name]["el"].append(abs(np.degrees(e) - el))
                 res[name]["kind"].append(kind)
+                res[name]["pra_frame"].append(i < pra_frames)
     return res
 
 
@@ -171,6 +175,13 @@ def table(res, kinds) -> list[str]:
                 f"{name:<26}{m.sum():>7}{np.median(a):>8.2f}{np.percentile(a, 90):>8.2f}"
                 f"{np.median(e):>8.2f}{np.percentile(e, 90):>8.2f}{np.median(ms):>10.2f}"
             )
+            if name.startswith("ours (srp"):
+                mp = m & np.array(r["pra_frame"])
+                a, e, ms = np.array(r["az"])[mp], np.array(r["el"])[mp], np.array(r["ms"])[mp]
+                lines.append(
+                    f"{'  same frames as pra':<26}{mp.sum():>7}{np.median(a):>8.2f}{np.percentile(a, 90):>8.2f}"
+                    f"{np.median(e):>8.2f}{np.percentile(e, 90):>8.2f}{np.median(ms):>10.2f}"
+                )
     return lines
 
 
@@ -191,6 +202,8 @@ def run_all(quick: bool = False, seed: int = 20261214) -> list[str]:
         "ours (ls, 3 diagonals)": ours_diagonals(),
         "pra SRP-PHAT 2deg": pra_method("SRP"),
         "pra NormMUSIC 2deg": pra_method("NormMUSIC"),
+        "pra SRP-PHAT 2deg 1-12k": pra_method("SRP", freq_range=(1000.0, 12000.0)),
+        "pra NormMUSIC 2deg 1-12k": pra_method("NormMUSIC", freq_range=(1000.0, 12000.0)),
     }
     res = evaluate(methods, scenes, pra_frames=1 if quick else 2)
     kinds = ["free field", "room, array 0.02 m up", "room, array 1 m up", "aim_mav.sim room, array 0.02 m up"]
