@@ -3,7 +3,9 @@
 
 Speed (target: <= 2 ms of compute per second of audio, one thread): for clip lengths of
 1, 3 and 10 s, the median over repeats of MFCC features, ONNX inference and the whole
-``Identifier.identify`` call, each divided by the clip length. Accuracy (``--accuracy``):
+``Identifier.identify`` call; per second of audio both as elapsed (wall) time and as the
+thread's CPU time (``time.thread_time``: what the call costs, without the waiting for a
+core that a busy shared machine adds to long calls). Accuracy (``--accuracy``):
 held-out simulator renders of every profile the model knows (seeds disjoint from the
 training tool's), and renders of profiles it was not trained on (``--absent``, with a
 model trained with ``--exclude``), printed as a confusion matrix and the share of
@@ -32,13 +34,13 @@ from aim_mav.identify import Identifier  # noqa: E402
 from aim_mav.identify.features import clip_features  # noqa: E402
 
 
-def _median_ms(fn, repeats: int) -> float:
+def _median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
     fn()  # warm up
     times = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     return 1e3 * statistics.median(times)
 
 
@@ -46,7 +48,9 @@ def bench_speed(ident: Identifier, *, repeats: int) -> None:
     fs = ident.spec.sample_rate_hz
     rng = np.random.default_rng(0)
     print(f"speed, one thread, median of {repeats} (model {ident.path.name}, {len(ident.classes)} classes)")
-    print(f"{'clip_s':>7} {'windows':>8} {'mfcc_ms':>9} {'onnx_ms':>9} {'identify_ms':>12} {'ms_per_audio_s':>15}")
+    print("wall: elapsed time (includes waiting for the CPU on a shared machine); cpu: this thread's CPU time")
+    print(f"{'clip_s':>7} {'windows':>8} {'mfcc_ms':>9} {'onnx_ms':>9} {'identify_ms':>12} {'wall_ms_per_s':>14} "
+          f"{'cpu_ms_per_s':>13}")
     for dur in (1.0, 3.0, 10.0):
         t = np.arange(int(dur * fs)) / fs
         x = 0.1 * np.sin(2 * np.pi * 330.0 * t) + 0.01 * rng.standard_normal(t.size)
@@ -55,7 +59,8 @@ def bench_speed(ident: Identifier, *, repeats: int) -> None:
         m = _median_ms(lambda: clip_features(x, ident.spec, plan=plan), repeats)
         o = _median_ms(lambda: ident.run_features(feats), repeats)
         a = _median_ms(lambda: ident.identify(x, fs), repeats)
-        print(f"{dur:7.1f} {len(feats):8d} {m:9.3f} {o:9.3f} {a:12.3f} {a / dur:15.3f}")
+        c = _median_ms(lambda: ident.identify(x, fs), repeats, clock=time.thread_time)
+        print(f"{dur:7.1f} {len(feats):8d} {m:9.3f} {o:9.3f} {a:12.3f} {a / dur:14.3f} {c / dur:13.3f}")
     print("target: <= 2 ms per second of audio (issue 6)")
 
 

@@ -111,6 +111,7 @@ class MfccPlan:
     band: slice                 # FFT bins with a non-zero weight
     amin: float
     top_db: float | None
+    dtype: type = np.float64    # float32 halves memory and runs the FFT ~5x faster
 
     @classmethod
     def create(
@@ -125,8 +126,15 @@ class MfccPlan:
         hop_s: float = 0.025,
         amin: float = 1e-10,
         top_db: float | None = None,
+        dtype: type = np.float64,
     ) -> MfccPlan:
-        """Validate the parameters (see :func:`mfcc`) and precompute; ValueError when out of range."""
+        """Validate the parameters (see :func:`mfcc`) and precompute; ValueError when out of range.
+
+        ``dtype`` (float64 or float32) is the arithmetic precision; float32 agrees with
+        float64 to ~1e-4 of the coefficients' scale and is what the identifier runs.
+        """
+        if dtype not in (np.float64, np.float32):
+            raise ValueError(f"{dtype=} must be numpy.float64 or numpy.float32")
         if not sample_rate_hz > 0:
             raise ValueError(f"{sample_rate_hz=} must be positive")
         if not 0.0 <= fmin_hz < fmax_hz <= sample_rate_hz / 2.0:
@@ -140,12 +148,12 @@ class MfccPlan:
         fb = mel_filterbank(sample_rate_hz, win, n_mels=n_mels, fmin_hz=fmin_hz, fmax_hz=fmax_hz)
         used = np.flatnonzero(fb.any(axis=0))
         band = slice(int(used[0]), int(used[-1]) + 1) if used.size else slice(0, 1)
-        return cls(float(sample_rate_hz), int(n_mfcc), win, hop, _periodic_hann(win),
-                   np.ascontiguousarray(fb[:, band].T), band, float(amin), top_db)
+        return cls(float(sample_rate_hz), int(n_mfcc), win, hop, _periodic_hann(win).astype(dtype),
+                   np.ascontiguousarray(fb[:, band].T, dtype=dtype), band, float(amin), top_db, dtype)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """MFCC of mono ``x`` [shape=(n_samples,)] -> [shape=(n_mfcc, n_frames)]."""
-        x = np.asarray(x, dtype=np.float64)
+        x = np.asarray(x, dtype=self.dtype)
         if x.ndim != 1:
             raise ValueError(f"x.shape={x.shape}: expected mono audio [shape=(n_samples,)]")
         frames = frame_signal(x, self.win, self.hop)              # (n_frames, win)
@@ -154,10 +162,10 @@ class MfccPlan:
         spec = scipy.fft.rfft(frames * self.window, axis=-1, workers=1)[:, self.band]
         power = spec.real**2 + spec.imag**2                        # (n_frames, n_band_bins)
         mel = np.einsum("tk,km->tm", power, self.filters_t)       # no BLAS threads
-        log_mel = 10.0 * np.log10(np.maximum(mel, self.amin))
+        log_mel = 10.0 * np.log10(np.maximum(mel, self.dtype(self.amin)))
         if self.top_db is not None:
             log_mel = np.maximum(log_mel, log_mel.max() - self.top_db)
-        return scipy.fft.dct(log_mel, type=2, norm="ortho", axis=-1, workers=1)[:, : self.n_mfcc].T.copy()
+        return scipy.fft.dct(log_mel, type=2, norm="ortho", axis=-1, workers=1)[:, : self.n_mfcc].T.astype(np.float64)
 
 
 def mfcc(

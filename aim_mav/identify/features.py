@@ -70,10 +70,11 @@ class FeatureSpec:
         return self.n_mfcc - (1 if self.drop_c0 else 0)
 
     def mfcc_plan(self) -> MfccPlan:
-        """The precomputed MFCC of these parameters (build once, call per clip)."""
+        """The precomputed MFCC of these parameters (build once, call per clip), in float32
+        arithmetic (training and inference both use it)."""
         return MfccPlan.create(
             self.sample_rate_hz, n_mfcc=self.n_mfcc, n_mels=self.n_mels, fmin_hz=self.fmin_hz,
-            fmax_hz=self.fmax_hz, frame_s=self.frame_s, hop_s=self.hop_s,
+            fmax_hz=self.fmax_hz, frame_s=self.frame_s, hop_s=self.hop_s, dtype=np.float32,
         )
 
     def to_dict(self) -> dict[str, Any]:

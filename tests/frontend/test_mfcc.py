@@ -113,3 +113,16 @@ def test_bad_parameters(kw: dict, match: str) -> None:
 def test_bad_shape() -> None:
     with pytest.raises(ValueError, match="mono"):
         mfcc(np.zeros((2, FS)), FS)
+
+
+def test_float32_plan_agrees_with_float64(rng: np.random.Generator) -> None:
+    from aim_mav.frontend.mfcc import MfccPlan
+
+    x = _drone_like(rng, FS, FS, 450.0)
+    a = MfccPlan.create(FS)(x)
+    b = MfccPlan.create(FS, dtype=np.float32)(x)
+    # float32 carries ~7 digits; 1e-4 of the coefficients' scale bounds the rounding
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-4 * np.abs(a).max())
+    assert np.abs(b - a).max() > 0   # it really ran in float32
+    with pytest.raises(ValueError, match="float64 or numpy.float32"):
+        MfccPlan.create(FS, dtype=np.int16)
