@@ -52,14 +52,23 @@ def scenarios(seed: int) -> list[tuple[str, SynthRun, dict[str, tuple[float, flo
     return out
 
 
-def run_mode(run: SynthRun, mode: str, aid: bool) -> tuple[np.ndarray, np.ndarray, list[float]]:
+def run_mode(run: SynthRun, mode: str, aid: bool, stats: dict | None = None) -> tuple[np.ndarray, np.ndarray, list[float]]:
     aids = Aids(takeoff_m=tuple(float(x) for x in run.truth.pos_m[0])) if aid else Aids()
     trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, mode=mode, aids=aids)  # type: ignore[arg-type]
     t, err, ms = [], [], []
-    for obs in run.windows:
+    for w, obs in enumerate(run.windows):
         t0 = time.perf_counter()
         e = trk.update(obs[0].t_s, obs)
         ms.append(1e3 * (time.perf_counter() - t0))
+        if stats is not None:
+            for k, a in enumerate(run.arrays):
+                det, truth = trk.arrays[a.id].nlos.nlos, not run.los[w, k]
+                stats["tp"] += det and truth
+                stats["fp"] += det and not truth
+                stats["fn"] += truth and not det
+            if e is not None and run.los[w].all():
+                stats["mot_n"] += 1
+                stats["mot_ok"] += e.motion == run.truth.motion_at(e.t_s)
         if e is not None:
             t.append(e.t_s)
             err.append(float(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s))))
@@ -86,26 +95,45 @@ def fmt(x: np.ndarray) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seed", type=int, default=4242)
+    ap.add_argument("--seeds", type=int, default=3, help="number of seeds (seed, seed+100, ...) averaged")
     args = ap.parse_args()
-    rows = []
-    timings: dict[str, list[float]] = {}
-    for name, run, regions in scenarios(args.seed):
-        res = {}
-        for label, mode, aid in (("aim", "aim", True), ("aim, no aid", "aim", False), ("paper", "paper", True)):
-            t, e, ms = run_mode(run, mode, aid)
-            res[label] = (t, e)
-            timings.setdefault(f"{mode}, {len(run.arrays)} array(s)", []).extend(ms)
-        res["triangulation"] = run_triangulation(run) if len(run.arrays) > 1 else (np.zeros(0), np.zeros(0))
-        if regions is None:
-            rows.append((name, {k: fmt(e) for k, (t, e) in res.items()}))
-        else:
-            for rname, (a, b) in regions.items():
-                rows.append((f"{name}, region {rname}", {k: fmt(e[(t >= a) & (t < b)]) for k, (t, e) in res.items()}))
     cols = ["aim", "aim, no aid", "paper", "triangulation"]
-    print("mean 3-D error (m), synthetic suite, seed", args.seed)
-    print(f"{'scenario':<42}" + "".join(f"{c:>15}" for c in cols))
-    for name, r in rows:
-        print(f"{name:<42}" + "".join(f"{r[c]:>15}" for c in cols))
+    acc: dict[str, dict[str, list[float]]] = {}
+    order: list[str] = []
+    timings: dict[str, list[float]] = {}
+    stats = {"tp": 0, "fp": 0, "fn": 0, "mot_n": 0, "mot_ok": 0}
+    for j in range(args.seeds):
+        for name, run, regions in scenarios(args.seed + 100 * j):
+            res = {}
+            for label, mode, aid in (("aim", "aim", True), ("aim, no aid", "aim", False), ("paper", "paper", True)):
+                t, e, ms = run_mode(run, mode, aid, stats if label == "aim" else None)
+                res[label] = (t, e)
+                timings.setdefault(f"{mode}, {len(run.arrays)} array(s)", []).extend(ms)
+            res["triangulation"] = run_triangulation(run) if len(run.arrays) > 1 else (np.zeros(0), np.zeros(0))
+            rows = [(name, None)] if regions is None else [(f"{name}, region {r}", ab) for r, ab in regions.items()]
+            for rname, ab in rows:
+                if rname not in acc:
+                    acc[rname] = {c: [] for c in cols}
+                    order.append(rname)
+                for c in cols:
+                    t, e = res[c]
+                    if ab is not None:
+                        e = e[(t >= ab[0]) & (t < ab[1])]
+                    if e.size:
+                        acc[rname][c].append(float(e.mean()))
+    print(f"mean 3-D error (m), synthetic suite, seeds {args.seed} + 100 k, k < {args.seeds} (mean over seeds; worst seed)")
+    print(f"{'scenario':<42}" + "".join(f"{c:>18}" for c in cols))
+    for name in order:
+        cells = []
+        for c in cols:
+            v = acc[name][c]
+            cells.append(f"{np.mean(v):7.2f} ({max(v):5.2f})" if v else "n/a")
+        print(f"{name:<42}" + "".join(f"{x:>18}" for x in cells))
+    print()
+    p = stats["tp"] / max(stats["tp"] + stats["fp"], 1)
+    r = stats["tp"] / max(stats["tp"] + stats["fn"], 1)
+    print(f"aim: motion class correct on {100 * stats['mot_ok'] / max(stats['mot_n'], 1):.1f} % of LoS frames; "
+          f"NLoS detection precision {p:.2f}, recall {r:.2f} (all arrays, all scenarios)")
     print()
     print("ms per 50 ms update (median / 95th percentile), one core")
     for k, v in timings.items():

@@ -14,10 +14,20 @@ from aim_mav.tracking.iqr import iqr_inliers, iqr_mean, iqr_smooth_series
 from aim_mav.tracking.motion import MotionClassifier, MotionConfig, classify_table1
 from aim_mav.tracking.nlos import NlosConfig, NlosDetector
 from aim_mav.tracking.tracker import Aids, Tracker, TrackerConfig, TrackerSummary
-from aim_mav.tracking.triangulation import Triangulation, triangulate, triangulate_observations
+from aim_mav.tracking.aim_filter import AimFilter
+from aim_mav.tracking.dynamics import ThrustCalibration
+from aim_mav.tracking.geometry import ArrayPose, poses_from_placements
+from aim_mav.tracking.paper_filter import PaperFilter
+from aim_mav.tracking.triangulation import Triangulation, triangulate, triangulate_observations, triangulate_window
 
 __all__ = [
     "Aids",
+    "AimFilter",
+    "ArrayPose",
+    "PaperFilter",
+    "ThrustCalibration",
+    "poses_from_placements",
+    "triangulate_window",
     "HeightEstimate",
     "MotionClassifier",
     "MotionConfig",

@@ -22,9 +22,10 @@ import numpy as np
 
 from aim_mav.records import Observation
 from aim_mav.tracking.errors import TrackingError
-from aim_mav.tracking.geometry import ArrayPose
+from aim_mav.config import ArrayPlacement
+from aim_mav.tracking.geometry import ArrayPose, poses_from_placements
 
-__all__ = ["Triangulation", "triangulate", "triangulate_observations"]
+__all__ = ["Triangulation", "triangulate", "triangulate_observations", "triangulate_window"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,3 +136,19 @@ def triangulate_observations(
         return triangulate(np.array(origins), np.array(dirs), sigma_rad=sigma_rad, max_condition=max_condition)
     except TrackingError:
         return None
+
+
+def triangulate_window(
+    arrays: Sequence[ArrayPlacement],
+    observations: Sequence[Observation],
+    *,
+    sigma_rad: float = np.radians(1.0),
+    min_quality: float = 0.0,
+) -> Triangulation | None:
+    """:func:`triangulate_observations` for one window, taking the arrays' placements.
+
+    For a whole recording build the poses once (``poses_from_placements``) and call
+    :func:`triangulate_observations` per window instead.
+    """
+    return triangulate_observations(poses_from_placements(arrays), observations, sigma_rad=sigma_rad,
+                                    min_quality=min_quality)

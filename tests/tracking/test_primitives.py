@@ -195,3 +195,24 @@ def test_speed_integrator_accel_cruise_brake():
     for _ in range(20):
         si.step(g1, dt)
     assert si.speed_m_s < 0.1
+
+
+def test_triangulate_window_from_observations():
+    from aim_mav.records import DoaEstimate, Observation
+    from aim_mav.tracking import triangulate_window
+    from aim_mav.tracking.geometry import az_el_from_unit
+    from tests.tracking.synth import placement
+
+    arrays = [placement("a", (0.0, 0.0, 0.0)), placement("b", (8.0, 0.0, 0.0), yaw_deg=90.0),
+              placement("c", (0.0, 8.0, 0.5), yaw_deg=-30.0)]
+    p = np.array([3.0, 4.0, 1.5])
+    obs = []
+    for a in arrays:
+        u = a.rotation.T @ (p - np.asarray(a.position_m))
+        az, el = az_el_from_unit(u)
+        obs.append(Observation(0.0, a.id, None, DoaEstimate(float(az), float(el), 0.9)))
+    tri = triangulate_window(arrays, obs)
+    assert tri is not None and np.linalg.norm(tri.point_m - p) < 1e-3
+    assert triangulate_window(arrays, obs[:1]) is None          # one bearing: no intersection
+    with pytest.raises(TrackingError, match="unknown array id 'zz'"):
+        triangulate_window(arrays[:1], [Observation(0.0, "zz", None, DoaEstimate(0.0, 0.5, 0.9))])
