@@ -134,7 +134,10 @@ class TrackerConfig:
     level_sigma_db: float = 3.0            # per-window level scatter, for the radial-sign evidence
     max_speed_m_s: float = 6.0             # horizontal speed bound (indoor flight)
     yaw_max_speed_m_s: float = 0.4         # acoustic speed above which "yaw" is read as horizontal
+    hypothesis_max_s: float = 15.0         # ... or after this long, the better one so far
     hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
+    inflate_after_rejects: int = 5         # consecutive gated-out LoS bearings -> inflate P ...
+    inflate_factor: float = 4.0
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
     history_s: float = 3.2
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -275,6 +278,8 @@ class Tracker:
         self._alt: AimFilter | None = None
         self._nis = [0.0, 0.0]
         self._leg_spawned = False
+        self._alt_t0 = 0.0
+        self._alt_leg_done = False
         self._lev0: list[float] | None = None
 
     # ================================================================== public
@@ -646,14 +651,23 @@ class Tracker:
         # ---- radial-sign hypothesis
         if motion != "horizontal":
             self._leg_spawned = False
-            if self._alt is not None:
-                self._resolve_alt(force=True)
-        elif (self._alt is None and not self._leg_spawned and n_los == 1 and len(self.arrays) == 1
-              and float(np.hypot(*f.velocity[:2])) > 0.5):
+        elif self._alt is not None and not self._leg_spawned and self._alt_leg_done:
+            self._resolve_alt(force=True)    # a new leg: settle the previous one's sign first
+            f = self._filter
+        if motion != "horizontal" and self._alt is not None:
+            self._alt_leg_done = True
+        if (motion == "horizontal" and self._alt is None and not self._leg_spawned and n_los == 1
+                and len(self.arrays) == 1 and float(np.hypot(*f.velocity[:2])) > 0.5):
             self._leg_spawned = True
             self._alt = self._mirror(f, per)
+            self._alt_t0 = t_h
+            self._alt_leg_done = False
             self._nis = [0.0, 0.0]
             self._lev0 = None
+        # the two hypotheses stay on one bearing line at different ranges, so they are kept
+        # (through hover too) until the elevation and the level decide, at most hypothesis_max_s
+        if self._alt is not None and t_h - self._alt_t0 > cfg.hypothesis_max_s:
+            self._resolve_alt(force=True)
         used_los, nis = self._filter_update(f, t_h, t_e, ranges, per, motion, heard, count=True)
         if self._alt is not None:
             _, nis_alt = self._filter_update(self._alt, t_h, t_e, ranges, per, motion, heard, count=False)
@@ -753,6 +767,10 @@ class Tracker:
             if nis > cfg.gate_chi2:
                 if count:
                     st.rejects += 1
+                    if st.rejects % cfg.inflate_after_rejects == 0:
+                        # a LoS array keeps disagreeing: the filter is overconfident, not the
+                        # array (an outlier does not last this long): widen P and listen again
+                        f.ekf.P[:6, :6] *= cfg.inflate_factor
                 continue
             if count:
                 st.rejects = 0
