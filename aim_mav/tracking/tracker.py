@@ -820,7 +820,9 @@ class Tracker:
                 f.zero_velocity((2,), cfg.level_sigma_m_s)
                 # the acoustic speed fixes |v| but not its direction: without recent LoS
                 # bearings it would push the track along a wrong heading, so it waits
-                if self.speed.speed_m_s > 0.2 and recent_los:
+                vxy = f.velocity[:2]
+                sv = math.sqrt(max(f.P[3, 3] + f.P[4, 4], 0.0))
+                if self.speed.speed_m_s > 0.2 and recent_los and math.hypot(vxy[0], vxy[1]) > 1.5 * sv:
                     f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.25 * self.speed.speed_m_s)
             elif motion == "vertical":
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
