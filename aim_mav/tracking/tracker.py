@@ -5,20 +5,40 @@ Pipeline of one :meth:`Tracker.update` (DESIGN.md "Tracker", paper Sec. 4-5):
 1. per array: DoA history, IQR cleaning (circular azimuth), window statistics
    (:mod:`~aim_mav.tracking.doa_window`), NLoS state (:mod:`~aim_mav.tracking.nlos`);
 2. the BPF of the best array -> S = sum F^2, peak count, thrust ratio S / S_h, online hover
-   calibration of S_h (:mod:`~aim_mav.tracking.dynamics`);
-3. motion class, Table 1 with hysteresis (:mod:`~aim_mav.tracking.motion`);
+   calibration of S_h (:mod:`~aim_mav.tracking.dynamics`); eq. 3 integrated to an acoustic
+   horizontal speed whenever the rotors split (only once calibrated);
+3. motion class, Table 1 with hysteresis (:mod:`~aim_mav.tracking.motion`); in the default
+   mode also the thrust hint, and "yaw" with acoustic speed read as horizontal;
 4. the first fix (see below), then the filter: ``mode="aim"`` (default,
    :class:`~aim_mav.tracking.aim_filter.AimFilter`) or ``mode="paper"`` (Algorithm 1,
    :class:`~aim_mav.tracking.paper_filter.PaperFilter`);
 5. an :class:`~aim_mav.records.Estimate` stamped at *emission* time
-   ``t_e = t_h - r / c`` with r the range to the nearest array heard in this update.
+   ``t_e = t_h - r / c`` with r the range from the estimate to the nearest array heard in
+   this update (other arrays' bearings are applied at their own emission times through the
+   velocity term of the bearing Jacobian).
+
+Default mode, per update: predict (white acceleration per motion class, acoustic a_z as
+input in hover/vertical); bearings of every LoS array (gated; a LoS array that keeps being
+gated out inflates P); the level of each array by spherical spreading with a source-level
+state per array and path type (a range cue); NLoS bearings, thinned and de-weighted, only
+when no array is in LoS; ZUPT in hover/yaw (not while the sound says it accelerates),
+v_z = 0 in horizontal and v_xy = 0 in vertical flight; the acoustic speed |v_h| once the
+direction of travel is known and LoS was recent; the aids; the open-side constraint (a
+planar array cannot tell above from below its plane); a speed bound. With one array, each
+horizontal leg also runs a mirrored hypothesis (radial velocity reversed) until the
+bearings' elevation and the level decide between them (``reset_counter`` on a switch).
 
 First fix, in order of preference: the take-off aid; a batch least-squares intersection of
 the LoS bearings buffered since the last horizontal motion, each line shifted by the
 vertical displacement integrated from the acoustic a_z since then (with several arrays this
-is triangulation; with one array in a climb it is eq. 6 in vector form); after
-``acquire_timeout_s`` of sound without either, a prior (``prior_height_m`` above the array
-plane along the bearing, large covariance: the summary says so).
+is triangulation; with one array in a climb it is eq. 6 in vector form, profiled over
+range); after ``acquire_timeout_s`` of sound without either, a prior (``prior_height_m``
+above the array plane along the bearing, large covariance: the summary says so).
+
+Honest limits: with one planar array range is the weak direction. It comes from the
+vertical dynamics, the level, the elevation (poor near the array plane) and the aids; a
+level flight far from a single array without a take-off point or altitude aid is tracked
+with a range error of tens of percent until the drone climbs, descends or comes closer.
 """
 
 from __future__ import annotations

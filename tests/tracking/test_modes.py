@@ -21,7 +21,7 @@ def test_paper_mode_runs_and_default_is_better(square_one_array):
     e_aim, e_paper = errors(run, aim), errors(run, paper)
     assert len(e_paper) == len(run.windows)       # one estimate per update in paper mode too
     assert np.isfinite(e_paper).all()
-    assert e_aim.mean() <= 1.1 * e_paper.mean()   # measured: aim ~0.47 m, paper ~4.3 m
+    assert e_aim.mean() <= 1.1 * e_paper.mean()   # measured: aim ~0.39 m, paper ~2.0 m
     assert trk.summary().mode == "paper"
 
 
@@ -30,11 +30,11 @@ def test_altitude_aid_and_route_aid_help(square_one_array):
     base = errors(run, run_tracker(run, aids=takeoff(run))[1]).mean()
     alt = (run.truth.t_s, run.truth.pos_m[:, 2])
     e_alt = errors(run, run_tracker(run, aids=Aids(altitude_source=alt))[1])
-    assert e_alt.mean() < 0.5                     # measured ~0.26 m, without any take-off point
+    assert e_alt.mean() < 0.5                     # measured ~0.17 m, without any take-off point
     route = np.array([[1, 1, 0.3], [1, 1, 1.5], [11, 1, 1.5], [11, 11, 1.5], [1, 11, 1.5], [1, 1, 1.5]], float)
     tk = takeoff(run).takeoff_m
     e_route = errors(run, run_tracker(run, aids=Aids(takeoff_m=tk, route_m=route))[1])
-    assert e_route.mean() < 0.5 * base            # measured ~0.14 m vs ~0.47 m
+    assert e_route.mean() < 0.5 * base            # measured ~0.08 m vs ~0.39 m
     # a callable altitude source that knows nothing (nan) changes nothing and does not crash
     e_nan = errors(run, run_tracker(run, aids=Aids(takeoff_m=tk, altitude_source=lambda t: float("nan")))[1])
     assert abs(e_nan.mean() - base) < 1e-9

@@ -1,7 +1,8 @@
 """The tracker end to end on synthetic observations: accuracy, classification, NLoS, time stamps.
 
 Figures (seeded synthetic suite, see synth.py), measured when these tolerances were set:
-one 6-mic array, 10 m square, take-off aid: mean 3-D error ~0.47 m (aim; paper mode ~4.3 m);
+one 6-mic array, 10 m square, take-off aid: mean 3-D error ~0.39 m (aim; paper mode ~2.0 m;
+aim without any aid ~0.9 m);
 four corner arrays with NLoS intervals, no aid: ~0.06 m (aim).
 """
 
@@ -38,7 +39,7 @@ def test_one_array_square_accuracy_and_motion(square_one_array):
     trk, ests = run_tracker(run, aids=takeoff(run))
     err = errors(run, ests)
     assert len(err) == len(run.windows)          # one estimate per update from the first fix on
-    assert err.mean() < 0.8                      # measured ~0.47 m (the paper, on real data: 1.43 m)
+    assert err.mean() < 0.7                      # measured ~0.39 m (the paper, on real data: 1.43 m)
     ok = [e.motion == run.truth.motion_at(e.t_s) for w, e in ests if e is not None and run.los[w].all()]
     assert np.mean(ok) >= 0.90
 
