@@ -298,9 +298,9 @@ class DoaEstimator:
         every = np.arange(len(self.pairs))
         self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
 
-    def spectra(self, frame: np.ndarray) -> np.ndarray:
-        """Hann-windowed spectra of the DC-free frame, drone band only [shape=(n_mics, n_bins)]."""
-        x = frame - frame.mean(axis=1, keepdims=True)
+    def spectra(self, frame: np.ndarray, *, dc_free: bool = False) -> np.ndarray:
+        """Hann-windowed spectra of the frame (its mean removed unless ``dc_free``), band bins only [shape=(n_mics, n_bins)]."""
+        x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
         return sfft.rfft(x * self.window, self.n_fft, axis=-1)[:, self.bins]
 
     def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
