@@ -13,7 +13,7 @@ from aim_mav.tracking.height import HeightEstimate, height_horizontal, height_ve
 from aim_mav.tracking.iqr import iqr_inliers, iqr_mean, iqr_smooth_series
 from aim_mav.tracking.motion import MotionClassifier, MotionConfig, classify_table1
 from aim_mav.tracking.nlos import NlosConfig, NlosDetector
-from aim_mav.tracking.tracker import Aids, Tracker, TrackerConfig, TrackerSummary
+from aim_mav.tracking.tracker import Aids, Tracker, TrackerConfig, TrackerSummary, aids_from_manifest, track_windows
 from aim_mav.tracking.aim_filter import AimFilter
 from aim_mav.tracking.dynamics import ThrustCalibration
 from aim_mav.tracking.geometry import ArrayPose, poses_from_placements
@@ -28,6 +28,8 @@ __all__ = [
     "ThrustCalibration",
     "poses_from_placements",
     "triangulate_window",
+    "aids_from_manifest",
+    "track_windows",
     "HeightEstimate",
     "MotionClassifier",
     "MotionConfig",

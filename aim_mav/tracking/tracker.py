@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -64,7 +64,7 @@ from aim_mav.tracking.geometry import ArrayPose, doa_unit_array, tangent_basis
 from aim_mav.tracking.motion import MotionClassifier, MotionConfig, classify_table1
 from aim_mav.tracking.nlos import NlosConfig, NlosDetector
 
-__all__ = ["Aids", "TrackerConfig", "TrackerSummary", "Tracker"]
+__all__ = ["Aids", "TrackerConfig", "TrackerSummary", "Tracker", "aids_from_manifest", "track_windows"]
 
 AltitudeSource = Callable[[float], float] | tuple[Sequence[float], Sequence[float]]
 
@@ -981,3 +981,32 @@ def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0) -> tuple[np.nd
     n1 /= np.linalg.norm(n1)
     n2 = np.cross(t, n1)
     return n1, n2, foot[k], seg + k
+
+
+def aids_from_manifest(manifest, *, altitude_source: AltitudeSource | None = None) -> Aids:
+    """The aids a recording manifest carries (``takeoff_m``, ``route_m``), plus telemetry altitude."""
+    return Aids(takeoff_m=manifest.takeoff_m, route_m=manifest.route_m, altitude_source=altitude_source)
+
+
+def track_windows(
+    arrays: Sequence[ArrayPlacement],
+    drone: DroneProfile,
+    windows: Iterable[Sequence[Observation]],
+    *,
+    speed_of_sound_m_s: float,
+    mode: Literal["aim", "paper"] = "aim",
+    aids: Aids = Aids(),
+    config: TrackerConfig = TrackerConfig(),
+) -> tuple[list[Estimate], TrackerSummary]:
+    """Run a :class:`Tracker` over windows of observations (each window: one observation per
+    array, same ``t_s``); returns the estimates (from the first fix on, one per window) and
+    the summary. Windows with no observation are skipped."""
+    trk = Tracker(arrays, drone, speed_of_sound_m_s=speed_of_sound_m_s, mode=mode, aids=aids, config=config)
+    out: list[Estimate] = []
+    for obs in windows:
+        if not obs:
+            continue
+        e = trk.update(max(o.t_s for o in obs), obs)
+        if e is not None:
+            out.append(e)
+    return out, trk.summary()

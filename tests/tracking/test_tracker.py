@@ -150,3 +150,21 @@ def test_input_errors():
         Aids(route_m=[[0.0, 0.0, 1.0]])
     with pytest.raises(TrackingError, match="altitude_source"):
         Aids(altitude_source=([0.0, 1.0], [1.0]))
+
+
+def test_track_windows_and_manifest_aids(square_four_arrays, tmp_path):
+    from aim_mav.config import load_manifest
+    from aim_mav.tracking import aids_from_manifest, track_windows
+
+    run = square_four_arrays
+    ests, summary = track_windows(run.arrays, run.drone, run.windows[:200], speed_of_sound_m_s=run.c_m_s)
+    assert summary.n_updates == 200 and len(ests) == summary.n_estimates
+    assert all(np.all(np.linalg.eigvalsh(e.covariance) > -1e-9) for e in ests)   # PSD covariances
+    assert all(np.allclose(e.covariance, e.covariance.T) for e in ests)
+    (tmp_path / "a1.wav").write_bytes(b"")
+    (tmp_path / "m.yaml").write_text(
+        "sample_rate_hz: 48000\ntakeoff_m: [1.0, 2.0, 0.0]\nroute_m: [[1, 2, 0], [1, 2, 1.5], [5, 2, 1.5]]\n"
+        "arrays:\n  - {id: a1, geometry: respeaker_6mic, position_m: [0, 0, 0], wav: a1.wav}\n")
+    aids = aids_from_manifest(load_manifest(tmp_path / "m.yaml"))
+    assert aids.takeoff_m == (1.0, 2.0, 0.0)
+    assert np.asarray(aids.route_m).shape == (3, 3)
