@@ -30,7 +30,7 @@ __all__ = ["NlosConfig", "NlosDetector"]
 
 @dataclass(frozen=True)
 class NlosConfig:
-    window_s: float = 0.5
+    window_s: float = 0.8              # = MotionConfig.window_s: one statistics pass per array
     resid_ratio_nlos: float = 2.6      # alone: erratic enough to be NLoS
     resid_ratio_support: float = 1.7   # with supporting evidence
     outlier_frac_nlos: float = 0.3
@@ -38,7 +38,8 @@ class NlosConfig:
     level_drop_db: float = 6.0
     enter_windows: int = 2
     leave_windows: int = 2
-    paper_spread_rad: float = 0.05     # paper mode: ~3 deg rms of the smoothed DoA
+    paper_spread_rad: float = 0.05     # paper mode: ~3 deg rms of the smoothed azimuth ...
+    paper_window_s: float = 0.5        # ... over this window (a moving DoA spreads in a longer one)
 
 
 class NlosDetector:

@@ -320,11 +320,12 @@ class Tracker:
                 q = ob.doa.quality if ob.doa is not None else 0.0
                 st.hist.push(t_h, u, q, ob.doa.sharpness if ob.doa else float("nan"), ob.level_db)
                 st.n_seen += 1
-            stats_n = st.hist.stats(self.cfg.nlos.window_s, t_h, self.cfg.bearing_sigma_rad)
+            w_n = self.cfg.nlos.paper_window_s if self.mode == "paper" else self.cfg.nlos.window_s
+            stats_n = st.hist.stats(w_n, t_h, self.cfg.bearing_sigma_rad)
             nlos = st.nlos.update(stats_n) if u is not None else st.nlos.nlos
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
-            if self._motion_cfg.window_s == self.cfg.nlos.window_s:
+            if self._motion_cfg.window_s == w_n:
                 stats_m = stats_n
             else:
                 stats_m = st.hist.stats(self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
