@@ -168,3 +168,33 @@ def test_track_windows_and_manifest_aids(square_four_arrays, tmp_path):
     aids = aids_from_manifest(load_manifest(tmp_path / "m.yaml"))
     assert aids.takeoff_m == (1.0, 2.0, 0.0)
     assert np.asarray(aids.route_m).shape == (3, 3)
+
+
+def test_ragged_and_defective_input_never_crashes(square_four_arrays, rng):
+    """Arrays missing from windows, NaN DoAs, NaN/empty BPFs, zero quality: one estimate per
+    update after the first fix, finite numbers throughout."""
+    import dataclasses
+
+    run = square_four_arrays
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
+    n_fix = 0
+    for w, obs in enumerate(run.windows[:400]):
+        keep = [o for o in obs if rng.random() > 0.3]
+        bad = []
+        for o in keep:
+            r = rng.random()
+            if r < 0.1:
+                o = dataclasses.replace(o, doa=DoaEstimate(float("nan"), 0.3, 0.9))
+            elif r < 0.2:
+                o = dataclasses.replace(o, bpf=BpfEstimate(float("nan")))
+            elif r < 0.25:
+                o = dataclasses.replace(o, doa=DoaEstimate(0.1, 0.2, 0.0), level_db=float("nan"))
+            bad.append(o)
+        e = trk.update(obs[0].t_s, bad)
+        if e is not None:
+            n_fix += 1
+            assert np.isfinite(e.position_m).all() and np.isfinite(e.covariance).all()
+            assert 0.0 <= e.quality <= 1.0
+        elif n_fix:
+            pytest.fail("no estimate after the first fix")
+    assert n_fix > 300
