@@ -45,7 +45,6 @@ import math
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
-from aim_mav.tracking.geometry import tangent_basis
 
 __all__ = ["AimFilter"]
 

@@ -56,7 +56,7 @@ from aim_mav.records import Estimate, Motion, Observation, TrackStatus
 from aim_mav.tracking.aim_filter import AimFilter
 from aim_mav.tracking.doa_window import DoaHistory, DoaWindowStats
 from aim_mav.tracking.dynamics import (
-    G_M_S2, SpeedIntegrator, ThrustCalibration, YawIntegrator, sum_f2_hz2, tilt_rad, vertical_accel_m_s2,
+    G_M_S2, SpeedIntegrator, ThrustCalibration, YawIntegrator, sum_f2_hz2, vertical_accel_m_s2,
     yaw_accel_rad_s2,
 )
 from aim_mav.tracking.errors import TrackingError
