@@ -68,8 +68,12 @@ def test_emission_time_stamps(square_four_arrays):
     trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
     centres = np.array([a.position_m for a in run.arrays])
     n = 0
+    t_prev = -np.inf
     for w, obs in enumerate(run.windows):
         e = trk.update(obs[0].t_s, obs)
+        if e is not None:
+            assert e.t_s > t_prev            # strictly increasing emission stamps, no gaps
+            t_prev = e.t_s
         if e is None or w < 40:
             continue
         r = np.linalg.norm(centres - np.array(e.position_m), axis=1).min()
