@@ -163,12 +163,11 @@ def _ablation_config(kind: str):
 def _track(rec, drone, mode: str, config=None):
     """(estimates, observations, tracker) for one recording; config None = defaults."""
     from aim_mav.frontend import observe
-    from aim_mav.runtime.pipeline import aids_from_manifest
-    from aim_mav.tracking import Tracker, TrackerConfig
+    from aim_mav.tracking import Tracker, TrackerConfig, aids_from_manifest
 
     m = rec.manifest
     tracker = Tracker([a.placement for a in m.arrays], drone, speed_of_sound_m_s=m.speed_of_sound_m_s, mode=mode,
-                      aids=aids_from_manifest(rec), config=config or TrackerConfig())
+                      aids=aids_from_manifest(m), config=config or TrackerConfig())
     ests, obs, los = [], [], []
     for t_s, o in observe(rec, drone=drone):
         obs.append((t_s, o))

@@ -19,7 +19,7 @@ from aim_mav.config import DroneProfile, load_drone
 from aim_mav.errors import AimError
 from aim_mav.records import Estimate, Observation
 
-__all__ = ["TrackResult", "resolve_drone", "track_recording", "iter_track", "aids_from_manifest"]
+__all__ = ["TrackResult", "resolve_drone", "track_recording", "iter_track", "truth_errors_m"]
 
 Mode = Literal["aim", "paper"]
 
@@ -60,16 +60,6 @@ def resolve_drone(recording: Recording, *, override: str | None = None) -> tuple
     return load_drone(result.name), f"identified (confidence {result.confidence:.2f})"
 
 
-def aids_from_manifest(recording: Recording, *, use_aids: bool = True):
-    """Tracker aids from the manifest's optional extras (take-off point, route)."""
-    from aim_mav.tracking import Aids
-
-    m = recording.manifest
-    if not use_aids:
-        return Aids()
-    return Aids(takeoff_m=m.takeoff_m, route_m=m.route_m)
-
-
 def iter_track(
     recording: Recording,
     drone: DroneProfile,
@@ -81,7 +71,7 @@ def iter_track(
 ) -> Iterator[Estimate]:
     """Estimates as the windows of the recording are processed, one per update."""
     from aim_mav.frontend import observe
-    from aim_mav.tracking import Tracker
+    from aim_mav.tracking import Aids, Tracker, aids_from_manifest
 
     m = recording.manifest
     tracker = Tracker(
@@ -89,7 +79,7 @@ def iter_track(
         drone,
         speed_of_sound_m_s=m.speed_of_sound_m_s,
         mode=mode,
-        aids=aids_from_manifest(recording, use_aids=use_aids),
+        aids=aids_from_manifest(m) if use_aids else Aids(),
     )
     if tracker_out is not None:
         tracker_out.append(tracker)
