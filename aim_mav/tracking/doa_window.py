@@ -13,6 +13,9 @@ axis divided by its expected noise (planar array: ``sigma_xy`` across azimuth,
 * ``resid_ratio``: rms of the residual about the trend in units of the expected noise --
   ~1 for a clean LoS DoA, moving or not (a moving LoS DoA is smooth), large when erratic
   (NLoS, paper Sec. 5.2 / Fig. 10);
+* ``rate_az_rad_s, chi2_az`` / ``rate_el_rad_s, chi2_el``: the same per axis (a climb or
+  descent moves only the elevation; a horizontal leg moves the azimuth unless it is flown
+  along the line of sight);
 * ``spread_rad``: rms angle of the cleaned samples about the window mean;
   ``spread_az_rad`` the same across azimuth only (the paper's "variance of the smoothed
   azimuth", used in its mode);
@@ -46,6 +49,10 @@ class DoaWindowStats:
     mean_sharpness: float
     median_level_db: float
     smoothed_unit: np.ndarray   # IQR-smoothed direction (array frame) at the window's end
+    rate_az_rad_s: float = 0.0  # |trend| across azimuth (arc rate, rad/s)
+    chi2_az: float = 0.0        # (slope / se)^2 across azimuth alone
+    rate_el_rad_s: float = 0.0  # |trend| along elevation
+    chi2_el: float = 0.0
 
 
 class DoaHistory:
@@ -147,6 +154,10 @@ class DoaHistory:
             mean_sharpness=float(sh.sum()) / sh.size if sh.size else float("nan"),
             median_level_db=_median_small(lev),
             smoothed_unit=ut / np.linalg.norm(ut),
+            rate_az_rad_s=float(abs(slope[0])),
+            chi2_az=float((slope[0] / se[0]) ** 2),
+            rate_el_rad_s=float(abs(slope[1])),
+            chi2_el=float((slope[1] / se[1]) ** 2),
         )
 
     def is_inlier(self, u_array: np.ndarray, *, widen: float = 2.0) -> bool:

@@ -24,6 +24,15 @@ not turn into a yaw without a single-peak (braked, hovering) moment in between; 
 flown along an array's line of sight keeps its DoA nearly still and would otherwise read
 as "yaw".
 
+Azimuth rule (real renders, ``azimuth_rule=True``): at 1 m/s forward flight the front/back
+rotor split is ~1.5 % of the BPF, below what a 50-100 ms window resolves, so a horizontal
+leg mostly shows ONE peak family and Table 1 would call it "vertical". A climb or descent
+moves only the elevation of every array; a horizontal leg moves the azimuth unless it is
+flown along the line of sight. So a significant azimuth trend (``chi2_az``, rate floor)
+means horizontal, and a single-peak unstable DoA is vertical only when the azimuth is still
+and the thrust says so (or the previous class was not horizontal). The thrust hint then
+does not turn a tilted, single-peak horizontal window into "vertical".
+
 Hysteresis: a new class must win ``hold_windows`` consecutive windows before it replaces
 the current one (one-window peak merges in a yaw, a stray peak, do not flip the class).
 """
@@ -57,6 +66,8 @@ class MotionConfig:
     ratio_windows: int = 3            # the hint uses the mean thrust ratio of this many windows
     tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
     sequence_rule: bool = True        # horizontal -> yaw only through hover (the drone brakes first)
+    azimuth_rule: bool = True         # a moving azimuth is horizontal flight, whatever the peak count
+    chi2_az_moving: float = 12.0      # azimuth trend z^2 above this (and the rate floor): azimuth moves
 
 
 class MotionClassifier:
@@ -70,10 +81,25 @@ class MotionClassifier:
         self.raw: Motion = "hover"
         self._ratios: list[float] = []
 
-    def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None) -> Motion:
+    def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
+               azimuth_moving: bool | None = None) -> Motion:
         """The un-smoothed class of one window. ``doa_stable=None`` (no usable DoA) keeps the
-        current stability reading implied by the current class."""
+        current stability reading implied by the current class. ``azimuth_moving``: whether
+        any LoS array sees its azimuth trend (None: unknown)."""
         c = self.config
+        if c.azimuth_rule and azimuth_moving is not None:
+            if azimuth_moving:
+                return "horizontal"
+            if doa_stable is False and n_peaks < 2 and self.motion == "horizontal":
+                # elevation alone moves in a leg flown along the line of sight: stay horizontal
+                # unless the thrust says the drone climbs or descends
+                if thrust_ratio is None or thrust_ratio != thrust_ratio or abs(thrust_ratio - 1.0) < 3 * c.vertical_ratio:
+                    return "horizontal"
+                return "vertical"
+            if doa_stable is not False and n_peaks < 2 and thrust_ratio is not None and thrust_ratio == thrust_ratio:
+                pass  # the thrust hint below may still call it vertical
+            elif doa_stable is not False:
+                doa_stable = True
         if doa_stable is None:
             doa_stable = self.motion in ("hover", "yaw")
         if thrust_ratio is not None and thrust_ratio == thrust_ratio:
@@ -88,8 +114,9 @@ class MotionClassifier:
                 doa_stable = False
         return classify_table1(n_peaks, doa_stable)
 
-    def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None) -> Motion:
-        raw = self.decide(n_peaks, doa_stable, thrust_ratio)
+    def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
+               azimuth_moving: bool | None = None) -> Motion:
+        raw = self.decide(n_peaks, doa_stable, thrust_ratio, azimuth_moving)
         if self.config.sequence_rule and self.motion == "horizontal" and raw == "yaw":
             raw = "horizontal"
         self.raw = raw

@@ -97,7 +97,10 @@ class PaperFilter:
 
     # ------------------------------------------------------------------ step
     def step(self, t_e: float, *, motion: str, heard: bool, a_z_m_s2: float, speed_m_s: float, accel_m_s2: float,
-             yaw_abs_rad: float, los: list[tuple[ArrayPose, np.ndarray, float]], c_m_s: float, t_h: float) -> bool:
+             yaw_abs_rad: float, los: list[tuple[ArrayPose, np.ndarray, float]], c_m_s: float, t_h: float,
+             use_kalman: bool = True) -> bool:
+        """One window of Algorithm 1; ``use_kalman=False`` (Fig. 17 ablation) outputs the
+        per-window coordinate S_t itself instead of fusing it with the prediction."""
         dt = max(float(t_e) - self.t_s, 0.0)
         self.t_s = float(t_e)
         # --- end of a yaw: branch the heading hypotheses (lines 8-10)
@@ -149,7 +152,11 @@ class PaperFilter:
                     self.hyps = [self.hyps[k]]
                     self.best = 0
             for h in self.hyps:
-                h.kf.update(z.reshape(3, 1), R=rr)
+                if use_kalman:
+                    h.kf.update(z.reshape(3, 1), R=rr)
+                else:
+                    h.kf.x = z.reshape(3, 1).copy()
+                    h.kf.P = np.asarray(rr, dtype=float).copy()
         # --- heading from the LoS track in horizontal flight: the direction from where this
         # LoS stretch of the leg began to here
         if motion == "horizontal" and meas is not None:

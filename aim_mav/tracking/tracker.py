@@ -147,6 +147,8 @@ class TrackerConfig:
     speed_sigma_m_s: float = 0.3          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
     altitude_sigma_m: float = 0.1
     route_sigma_m: float = 0.3
+    route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
+    route_hold_windows: int = 3
     use_level: bool = True                 # spherical-spreading level as a range cue (a state per array)
     level_meas_sigma_db: float = 2.0       # level measurement rms in the filter
     level_nlos_sigma_db: float = 4.0       # NLoS: a diffracted path's level wanders more
@@ -160,6 +162,8 @@ class TrackerConfig:
     inflate_factor: float = 4.0
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
     history_s: float = 3.2
+    use_iqr: bool = True                   # IQR cleaning of the DoA (paper Sec. 5.2); False: raw DoA
+    use_kalman: bool = True                # paper mode: Kalman fusion (Alg. 1); False: per-window coordinates
     motion: MotionConfig = field(default_factory=MotionConfig)
     nlos: NlosConfig = field(default_factory=NlosConfig)
 
@@ -270,6 +274,8 @@ class Tracker:
         self.yaw = YawIntegrator()
         self._route = None if aids.route_m is None else np.asarray(aids.route_m, dtype=float)
         self._route_seg = 0
+        self._route_cand = -1
+        self._route_cand_n = 0
         # bookkeeping
         self._t_last: float | None = None
         self._n_updates = 0
@@ -316,7 +322,7 @@ class Tracker:
             u = self._doa_unit(ob)
             inlier = True
             if u is not None:
-                inlier = st.hist.is_inlier(u)
+                inlier = st.hist.is_inlier(u) if self.cfg.use_iqr else True
                 q = ob.doa.quality if ob.doa is not None else 0.0
                 st.hist.push(t_h, u, q, ob.doa.sharpness if ob.doa else float("nan"), ob.level_db)
                 st.n_seen += 1
@@ -360,7 +366,7 @@ class Tracker:
             if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < vr):
                 self.calib.add_hover(s)
             hint_ratio = ratio if self.calib.calibrated else None
-            self._motion = self.classifier.update(n_peaks, stable, hint_ratio)
+            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per))
         motion = self._motion
 
         # ---- dynamics integrators (used by acquisition and paper mode)
@@ -410,6 +416,10 @@ class Tracker:
             est = self._aim_step(t_h, per, motion, heard, a_z, dt)
         self._n_est += 1
         return est
+
+    def los_by_array(self) -> dict[str, bool]:
+        """The LoS decision per array id after the last update (False: NLoS, or no DoA yet)."""
+        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos) for aid, st in self.arrays.items()}
 
     def summary(self) -> TrackerSummary:
         notes = list(self._notes)
@@ -499,6 +509,13 @@ class Tracker:
         if nl:
             return all(sm.spread_rad < mc.nlos_spread_rad for sm in nl)
         return None
+
+    def _azimuth_moving(self, per) -> bool | None:
+        mc = self._motion_cfg
+        los_stats = [sm for st, ob, u, sm, nlos in per if sm is not None and not nlos]
+        if not los_stats:
+            return None
+        return any(sm.chi2_az > mc.chi2_az_moving and sm.rate_az_rad_s > mc.min_rate_rad_s for sm in los_stats)
 
     # ================================================================== acquisition
     def _acquire(self, t_h: float, per, motion: Motion, heard: bool) -> bool:
@@ -849,7 +866,7 @@ class Tracker:
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- aids
-        self._apply_aids(t_e, f)
+        self._apply_aids(t_e, f, per)
         # ---- open side: a planar array cannot tell above from below its plane (DESIGN.md,
         # "Directions"); the drone is on the open side of every array that hears it
         for st, ob, u, sm, nlos in per:
@@ -884,13 +901,63 @@ class Tracker:
             self._resets += 1
             return
 
-    def _apply_aids(self, t_e: float, f: AimFilter) -> None:
+    def _route_segment_from_bearings(self, per) -> None:
+        """Advance the route segment from the LoS bearings (not from the filter position).
+
+        A single array's range is its weak direction (and the ceiling reflection biases the
+        elevation up, i.e. the range short), so "the segment nearest the estimate" keeps a
+        track on the leg it was on after the drone turned a corner: the bearing of the next
+        leg also crosses the current one, closer to the array. Instead each of the segments
+        ``seg .. seg+2`` is scored by the smallest angular distance between the measured
+        direction and the directions to points along the segment (azimuth at full weight,
+        elevation at ``1 / route_el_deweight``); a later segment that wins
+        ``route_hold_windows`` windows in a row becomes the current one (progress is monotonic).
+        """
+        route = self._route
+        seg = self._route_seg
+        hi = min(seg + 3, route.shape[0] - 1)
+        if hi - seg < 2:
+            return
+        s = np.linspace(0.0, 1.0, 41)
+        scores = np.zeros(hi - seg)
+        n_b = 0
+        for st, ob, u, sm, nlos in per:
+            if u is None or nlos:
+                continue
+            n_b += 1
+            az_m = math.atan2(float(u[1]), float(u[0]))
+            el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
+            for j, k in enumerate(range(seg, hi)):
+                pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
+                d = (pts - st.pose.centre_m) @ st.pose.rotation     # array frame
+                rh = np.hypot(d[:, 0], d[:, 1])
+                az = np.arctan2(d[:, 1], d[:, 0])
+                el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
+                daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
+                e2 = (daz * np.cos(el)) ** 2 + ((el - el_m) / self.cfg.route_el_deweight) ** 2
+                scores[j] += float(e2.min())
+        if n_b == 0:
+            return
+        k_best = seg + int(np.argmin(scores))
+        if k_best <= seg:
+            self._route_cand, self._route_cand_n = -1, 0
+            return
+        if k_best == self._route_cand:
+            self._route_cand_n += 1
+        else:
+            self._route_cand, self._route_cand_n = k_best, 1
+        if self._route_cand_n >= self.cfg.route_hold_windows:
+            self._route_seg = k_best
+            self._route_cand, self._route_cand_n = -1, 0
+
+    def _apply_aids(self, t_e: float, f: AimFilter, per=()) -> None:
         cfg = self.cfg
         z_alt = self.aids.altitude_at(t_e)
         if np.isfinite(z_alt):
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
-            n1, n2, foot, self._route_seg = _route_normal(self._route, f.position, self._route_seg)
+            self._route_segment_from_bearings(per)
+            n1, n2, foot, _ = _route_normal(self._route, f.position, self._route_seg, span=1)
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
             f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
@@ -900,14 +967,17 @@ class Tracker:
         pf = self._paper
         t_e, ranges = self._emission_epoch(t_h, pf.position, per)
         t_e = max(t_e, pf.t_s + 1e-4)
-        los_obs = [(st, ob, u, sm) for st, ob, u, sm, nlos in per if u is not None and not nlos]
+        los_obs = [(st, ob, u if u is not None else self._doa_unit(ob), sm) for st, ob, u, sm, nlos in per
+                   if (u is not None or (not self.cfg.use_iqr and self._doa_unit(ob) is not None)) and not nlos]
         swapped = pf.step(t_e, motion=motion, heard=heard, a_z_m_s2=a_z if motion == "vertical" else 0.0,
                           speed_m_s=self.speed.speed_m_s, accel_m_s2=self.speed.accel_m_s2,
                           yaw_abs_rad=self.yaw.angle_rad,
                           # the paper smooths the DoA with the IQR rule in a sliding window (Sec. 5.2)
-                          los=[(st.pose, sm.smoothed_unit if sm is not None else u,
-                                self._sigma_xy(ob.doa.quality) / (math.sqrt(3.0) if sm is not None else 1.0))
-                               for st, ob, u, sm in los_obs], c_m_s=self.c, t_h=t_h)
+                          los=[(st.pose, sm.smoothed_unit if sm is not None and self.cfg.use_iqr else u,
+                                self._sigma_xy(ob.doa.quality)
+                                / (math.sqrt(3.0) if sm is not None and self.cfg.use_iqr else 1.0))
+                               for st, ob, u, sm in los_obs], c_m_s=self.c, t_h=t_h,
+                          use_kalman=self.cfg.use_kalman)
         if motion != "yaw":
             self.yaw.reset()
         if swapped:
@@ -960,7 +1030,8 @@ class Tracker:
         )
 
 
-def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0, *, span: int = 2
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Two unit normals of the route segment the drone is on, the foot of the perpendicular,
     and that segment's index.
 
@@ -969,7 +1040,7 @@ def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0) -> tuple[np.nd
     would pick the last leg), so progress is monotonic.
     """
     seg = int(min(max(seg, 0), route.shape[0] - 2))
-    hi = min(seg + 2, route.shape[0] - 1)
+    hi = min(seg + span, route.shape[0] - 1)
     a, b = route[seg:hi], route[seg + 1 : hi + 1]
     ab = b - a
     L2 = np.maximum((ab**2).sum(1), 1e-12)
