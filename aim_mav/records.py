@@ -79,7 +79,7 @@ class Observation:
 
     ``t_s`` is the centre of the window on the recording clock (time of *hearing*;
     the tracker converts to emission time). ``flags`` names defects of the input
-    ("nan", "silent", "clipped", "dead_mic", "short") that lowered its quality.
+    ("nan", "silent", "clipped", "dc_offset", "dead_mic", "short") that lowered its quality.
     """
 
     t_s: float
