@@ -57,3 +57,19 @@ def test_every_figure_has_a_source_or_is_marked_an_estimate(path) -> None:
         assert any(w in text for w in ("estimate", "specification", "paper", "foerster", "shared/data")), (
             f"{path.name}: {key} names no source and is not marked an estimate"
         )
+
+
+def _ident(name: str):
+    from aim_mav.identify import Identification
+
+    return Identification(name=name, confidence=0.9, best_match=name, distance=1.0, distance_threshold=5.0, n_windows=1)
+
+
+def test_profile_for_known_and_unknown() -> None:
+    from aim_mav.errors import ConfigError
+    from aim_mav.identify import UNKNOWN, profile_for
+
+    assert profile_for(_ident("dji_mini2")).hover_bpf_hz == 328.0
+    assert profile_for(_ident(UNKNOWN)) is None
+    with pytest.raises(ConfigError, match="unknown drone 'my_racer'.*known: .*dji_mini2"):
+        profile_for(_ident("my_racer"))

@@ -57,12 +57,3 @@ def test_bad_parameters(kw, match) -> None:
     with pytest.raises(ValueError, match=match):
         IdentityVote(**kw)
 
-
-def test_profile_for_known_and_unknown() -> None:
-    from aim_mav.errors import ConfigError
-    from aim_mav.identify import profile_for
-
-    assert profile_for(_a("dji_mini2")).hover_bpf_hz == 328.0
-    assert profile_for(_a(UNKNOWN)) is None
-    with pytest.raises(ConfigError, match="unknown drone 'my_racer'.*known: .*dji_mini2"):
-        profile_for(_a("my_racer"))
