@@ -60,7 +60,7 @@ from aim_mav.tracking.dynamics import (
     yaw_accel_rad_s2,
 )
 from aim_mav.tracking.errors import TrackingError
-from aim_mav.tracking.geometry import ArrayPose, doa_unit_array, tangent_basis
+from aim_mav.tracking.geometry import ArrayPose, tangent_basis, unit_from_az_el
 from aim_mav.tracking.motion import MotionClassifier, MotionConfig, classify_table1
 from aim_mav.tracking.nlos import NlosConfig, NlosDetector
 
@@ -149,6 +149,11 @@ class TrackerConfig:
     route_sigma_m: float = 0.3
     route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
     route_hold_windows: int = 3
+    height_hold_sigma_m: float = 0.1       # level flight holds its height (0: off)
+    height_hold_settle: int = 10           # quiet windows before the hold re-engages
+    hold_release_accel_m_s2: float = 0.3   # |acoustic a_z| above this releases the hold
+    hold_chi2_el: float = 25.0             # an elevation-only DoA trend (climb signature) releases it
+    az_input_vertical_only: bool = True    # acoustic a_z as filter input only in vertical flight
     use_level: bool = True                 # spherical-spreading level as a range cue (a state per array)
     level_meas_sigma_db: float = 2.0       # level measurement rms in the filter
     level_nlos_sigma_db: float = 4.0       # NLoS: a diffracted path's level wanders more
@@ -162,6 +167,10 @@ class TrackerConfig:
     inflate_factor: float = 4.0
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
     history_s: float = 3.2
+    # measured elevation (deg) -> its median ceiling-reflection bias (deg), subtracted; () = off
+    el_bias_table_deg: tuple[tuple[float, float], ...] = (
+        (4.0, 0.0), (7.0, 1.0), (9.0, 2.2), (12.0, 2.6), (14.5, 2.4), (17.0, 1.2), (20.0, 0.6), (26.0, 0.35),
+        (40.0, 0.3), (60.0, 0.0))
     use_iqr: bool = True                   # IQR cleaning of the DoA (paper Sec. 5.2); False: raw DoA
     use_kalman: bool = True                # paper mode: Kalman fusion (Alg. 1); False: per-window coordinates
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -275,6 +284,17 @@ class Tracker:
         self._route = None if aids.route_m is None else np.asarray(aids.route_m, dtype=float)
         self._route_seg = 0
         self._route_cand = -1
+        tab = np.asarray(config.el_bias_table_deg, dtype=float).reshape(-1, 2) if config.el_bias_table_deg else None
+        if tab is not None and (tab.shape[0] < 2 or np.any(np.diff(tab[:, 0]) <= 0)):
+            raise TrackingError(f"TrackerConfig.el_bias_table_deg: expected (el_deg, bias_deg) pairs with increasing "
+                                f"el_deg, got {config.el_bias_table_deg!r}")
+        self._el_bias = None if tab is None else (tab[:, 0].copy(), tab[:, 1].copy())
+        self._z_hold: float | None = None
+        self._hold_quiet = 0
+        # the acoustic a_z drives the prediction only in vertical flight: in hover a small
+        # thrust-calibration error integrates into a height drift that a single array's
+        # bearing turns into a range collapse (the track slides down its line of sight)
+        self._az_input_classes = ("vertical",) if config.az_input_vertical_only else ("vertical", "hover")
         self._route_cand_n = 0
         # bookkeeping
         self._t_last: float | None = None
@@ -474,12 +494,28 @@ class Tracker:
         return float(t_s)
 
     def _doa_unit(self, ob: Observation) -> np.ndarray | None:
+        """The DoA as an array-frame unit vector, its elevation corrected for the ceiling
+        reflection (``el_bias_table_deg``).
+
+        A small array's beam is wide in elevation, so the ceiling's image source (same
+        azimuth, much higher elevation) merges with the direct path and pulls the measured
+        elevation UP where the direct path is low: on the paper-lab renders +2.3..2.8 deg at
+        measured 9-15 deg, +1.2 at 17, +0.6 at 20, ~0.3 above (median over three tuning
+        flights, seed 0, against truth; rendering without reflections shows none). Range
+        from elevation and height, r_h = dz / tan(el), is short by ~25 % at 10 m without
+        the correction. The table maps the measured elevation to the median bias, which is
+        subtracted (linear interpolation, 0 outside the table).
+        """
         d = ob.doa
         if d is None or not (math.isfinite(d.azimuth_rad) and math.isfinite(d.elevation_rad)):
             return None
         if not (d.quality >= self.cfg.min_doa_quality):
             return None
-        return doa_unit_array(d)
+        el = d.elevation_rad
+        tab = self._el_bias
+        if tab is not None:
+            el = el - math.radians(float(np.interp(math.degrees(el), tab[0], tab[1], left=0.0, right=0.0)))
+        return unit_from_az_el(d.azimuth_rad, el)
 
     def _sigma_xy(self, quality: float) -> float:
         return self.cfg.bearing_sigma_rad / math.sqrt(max(quality, 0.05))
@@ -661,6 +697,8 @@ class Tracker:
             self._filter = AimFilter(x0, p0, t_e, n_level=self._n_level)
         self._lost = False
         self._lines.clear()
+        self._z_hold = float(p[2]) if source != "takeoff aid" else None
+        self._hold_quiet = 0
 
     # ================================================================== aim step
     def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
@@ -781,7 +819,7 @@ class Tracker:
             q_h, q_v = cfg.q_still + min(cfg.q_horizontal, 2.0 * a_h**2), cfg.q_still
         else:
             q_h, q_v = cfg.q_still, cfg.q_vertical
-        if heard and motion in ("vertical", "hover"):
+        if heard and motion in self._az_input_classes:
             a_in = vertical_accel_m_s2(self._last_s, self.calib.s_hover_hz2, float(f.velocity[2]), self.drone)
         else:
             a_in = 0.0
@@ -865,6 +903,9 @@ class Tracker:
             elif motion == "vertical":
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
+        # ---- height hold (level flight keeps its altitude)
+        if heard and cfg.height_hold_sigma_m > 0 and not np.isfinite(self.aids.altitude_at(t_e)):
+            self._height_hold(f, per, motion, count)
         # ---- aids
         self._apply_aids(t_e, f, per)
         # ---- open side: a planar array cannot tell above from below its plane (DESIGN.md,
@@ -900,6 +941,37 @@ class Tracker:
             self._filter = AimFilter(x0, p0, f.t_s, n_level=self._n_level)
             self._resets += 1
             return
+
+    def _height_hold(self, f: AimFilter, per, motion: Motion, count: bool) -> None:
+        """Indoor drones hold their altitude between climbs: outside vertical flight the
+        height is held at the value it had when the drone last settled (``height_hold_sigma_m``).
+
+        With one array this is what fixes the range, r_h = dz / tan(el): without it a level
+        leg's bearing drift is explained most cheaply by a short range and a slow drone, and
+        the track slides down its line of sight toward the array. The hold is released while
+        the class is vertical, while the sound says the drone accelerates vertically (mean
+        thrust ratio of the last windows, eq. 4), and while a LoS array sees only its
+        elevation move (the signature of a climb); it re-engages at the filter's height after
+        ``height_hold_settle`` quiet windows.
+        """
+        cfg = self.cfg
+        if count:
+            s_mean = float(np.mean(self._s_recent)) if self._s_recent else self._last_s
+            a_z = vertical_accel_m_s2(s_mean, self.calib.s_hover_hz2, float(f.velocity[2]), self.drone)
+            el_only = False
+            for st, ob, u, sm, nlos in per:
+                if sm is not None and not nlos and sm.chi2_el > cfg.hold_chi2_el and sm.chi2_az < self._motion_cfg.chi2_az_moving:
+                    el_only = True
+            quiet = motion != "vertical" and abs(a_z) < cfg.hold_release_accel_m_s2 and not el_only
+            if not quiet:
+                self._z_hold = None
+                self._hold_quiet = 0
+            else:
+                self._hold_quiet += 1
+                if self._z_hold is None and self._hold_quiet >= cfg.height_hold_settle:
+                    self._z_hold = float(f.position[2])
+        if self._z_hold is not None:
+            f.altitude(self._z_hold, cfg.height_hold_sigma_m)
 
     def _route_segment_from_bearings(self, per) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).

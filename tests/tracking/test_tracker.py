@@ -13,12 +13,16 @@ import pytest
 
 from aim_mav.config import load_drone
 from aim_mav.records import BpfEstimate, DoaEstimate, Observation
-from aim_mav.tracking import Aids, Tracker, TrackingError
+from aim_mav.tracking import Aids, Tracker, TrackerConfig, TrackingError
 from tests.tracking.synth import SynthRun, placement
 
 
+# the synthetic observations have no ceiling reflection: no elevation-bias correction
+SYNTH_CFG = TrackerConfig(el_bias_table_deg=())
+
+
 def run_tracker(run: SynthRun, *, mode: str = "aim", aids: Aids | None = None):
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, mode=mode, aids=aids or Aids())
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, mode=mode, aids=aids or Aids(), config=SYNTH_CFG)
     out = []
     for w, obs in enumerate(run.windows):
         e = trk.update(obs[0].t_s, obs)
@@ -46,7 +50,7 @@ def test_one_array_square_accuracy_and_motion(square_one_array):
 
 def test_four_array_fusion_accuracy_and_nlos_detection(square_four_arrays):
     run = square_four_arrays
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, config=SYNTH_CFG)
     tp = fp = fn = 0
     errs = []
     for w, obs in enumerate(run.windows):
@@ -65,7 +69,7 @@ def test_four_array_fusion_accuracy_and_nlos_detection(square_four_arrays):
 
 def test_emission_time_stamps(square_four_arrays):
     run = square_four_arrays
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, config=SYNTH_CFG)
     centres = np.array([a.position_m for a in run.arrays])
     n = 0
     t_prev = -np.inf
@@ -180,7 +184,7 @@ def test_ragged_and_defective_input_never_crashes(square_four_arrays, rng):
     import dataclasses
 
     run = square_four_arrays
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s)
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, config=SYNTH_CFG)
     n_fix = 0
     for w, obs in enumerate(run.windows[:400]):
         keep = [o for o in obs if rng.random() > 0.3]
