@@ -126,12 +126,34 @@ class AimFilter:
         rr = np.eye(2) * sigma_xy**2
         return z, u[:2].reshape(2, 1), h, rr
 
+    def azimuth_terms(self, centre_m: np.ndarray, rotation: np.ndarray, azimuth_rad: float, dt_i_s: float,
+                      sigma_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(z, h(x), H, R) of an azimuth-only bearing: ``h = atan2(d_y, d_x)`` with
+        ``d = R_i^T (p + v dt_i - c_i)``, ``dh/dd = (-d_y, d_x, 0) / (d_x^2 + d_y^2)``; z is
+        unwrapped to within pi of h. Used when the elevation is not the direct path's (a
+        ceiling reflection or a diffraction over an obstacle keeps the azimuth, not the
+        elevation)."""
+        p, v = self.position, self.velocity
+        d = rotation.T @ (p + v * dt_i_s - centre_m)
+        rh2 = max(float(d[0] ** 2 + d[1] ** 2), 0.05)
+        hx = math.atan2(float(d[1]), float(d[0]))
+        j = (np.array([-d[1], d[0], 0.0]) / rh2) @ rotation.T
+        h = np.zeros((1, self.n))
+        h[0, :3] = j
+        h[0, 3:6] = dt_i_s * j
+        dz = (float(azimuth_rad) - hx + math.pi) % (2.0 * math.pi) - math.pi
+        return np.array([[hx + dz]]), np.array([[hx]]), h, np.array([[sigma_rad**2]])
+
     def mahalanobis2(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray, hx: np.ndarray | None = None) -> float:
         y = z - (hx if hx is not None else h @ self.ekf.x)
         s = h @ self.ekf.P @ h.T + rr
         return float((y.T @ np.linalg.solve(s, y))[0, 0])
 
     def update_bearing(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
+        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
+
+    def update_linear_terms(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
+        """EKF update with a precomputed prediction ``hx`` and Jacobian ``h``."""
         self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
 
     # ------------------------------------------------------------------ linear pseudo-measurements

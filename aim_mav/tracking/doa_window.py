@@ -142,6 +142,14 @@ class DoaHistory:
         sh = self.sharp[idx]
         sh = sh[np.isfinite(sh)]
         nq = float(idx.size)
+        # azimuth trend fitted on the azimuth itself (robust to an elevation that jumps between
+        # the direct path and a reflection, which would tilt the tangent plane)
+        cos_m = math.sqrt(max(1.0 - float(m[2]) ** 2, 0.0))
+        a_c = daz - float(daz.sum()) / nk
+        sl_az = float(tc @ a_c) / stt if stt > 0 else 0.0
+        r_az = a_c - tc * sl_az
+        n_az = max(math.sqrt(float(r_az @ r_az) / dof), sigma_xy / max(cos_m, 0.1))
+        se_az = n_az / math.sqrt(stt) if stt > 0 else float("inf")
         return DoaWindowStats(
             n=int(nk),
             rate_rad_s=float(math.hypot(slope[0], slope[1])),
@@ -154,8 +162,8 @@ class DoaHistory:
             mean_sharpness=float(sh.sum()) / sh.size if sh.size else float("nan"),
             median_level_db=_median_small(lev),
             smoothed_unit=ut / np.linalg.norm(ut),
-            rate_az_rad_s=float(abs(slope[0])),
-            chi2_az=float((slope[0] / se[0]) ** 2),
+            rate_az_rad_s=float(abs(sl_az) * cos_m),
+            chi2_az=float((sl_az / se_az) ** 2),
             rate_el_rad_s=float(abs(slope[1])),
             chi2_el=float((slope[1] / se[1]) ** 2),
         )

@@ -149,6 +149,12 @@ class TrackerConfig:
     route_sigma_m: float = 0.3
     route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
     route_hold_windows: int = 3
+    el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
+    max_height_m: float = 4.5              # above an array: higher elevations are reflections
+    el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
+    reflect_az_sigma_rad: float = 0.035    # azimuth-only update of such a window
+    nlos_az_sigma_rad: float = 0.06        # azimuth-only update of an NLoS array
+    az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 0.1       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
     hold_release_accel_m_s2: float = 0.3   # |acoustic a_z| above this releases the hold
@@ -207,7 +213,7 @@ class TrackerSummary:
 
 
 class _ArrayState:
-    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects")
+    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -216,6 +222,7 @@ class _ArrayState:
         self.n_seen = 0
         self.n_los = 0
         self.rejects = 0
+        self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
 @dataclass
@@ -439,7 +446,7 @@ class Tracker:
 
     def los_by_array(self) -> dict[str, bool]:
         """The LoS decision per array id after the last update (False: NLoS, or no DoA yet)."""
-        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos) for aid, st in self.arrays.items()}
+        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5) for aid, st in self.arrays.items()}
 
     def summary(self) -> TrackerSummary:
         notes = list(self._notes)
@@ -550,7 +557,11 @@ class Tracker:
         mc = self._motion_cfg
         los_stats = [sm for st, ob, u, sm, nlos in per if sm is not None and not nlos]
         if not los_stats:
-            return None
+            # NLoS only: a reflected or diffracted path keeps the azimuth's trend, noisier
+            nl = [sm for st, ob, u, sm, nlos in per if sm is not None]
+            if not nl:
+                return None
+            return any(sm.chi2_az > 2 * mc.chi2_az_moving and sm.rate_az_rad_s > 3 * mc.min_rate_rad_s for sm in nl)
         return any(sm.chi2_az > mc.chi2_az_moving and sm.rate_az_rad_s > mc.min_rate_rad_s for sm in los_stats)
 
     # ================================================================== acquisition
@@ -830,12 +841,23 @@ class Tracker:
         used_los = False
         any_los_obs = False
         nis_sum = 0.0
+        used_az = False
         for st, ob, u, sm, nlos in per:
             if u is None or nlos:
                 continue
             any_los_obs = True
             r_i = ranges.get(st.pose.id, 1.0)
             dt_i = (t_h - r_i / self.c) - t_e
+            if cfg.el_gate_deg > 0 and self._elevation_off(f, st, u):
+                # the elevation is not the direct path's (ceiling reflection, diffraction over
+                # an obstacle): keep the azimuth only
+                if count:
+                    st.el_bad += cfg.el_bad_rate * (1.0 - st.el_bad)
+                used_az |= self._azimuth_update(f, st, math.atan2(float(u[1]), float(u[0])), dt_i,
+                                                cfg.reflect_az_sigma_rad)
+                continue
+            if count:
+                st.el_bad -= cfg.el_bad_rate * st.el_bad
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
             nis = f.mahalanobis2(z, h, rr, hx)
@@ -864,21 +886,19 @@ class Tracker:
         if not used_los:
             p = f.P
             p[:3, :3] += np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
-            # NLoS bearings, heavily de-weighted and thinned, only when no array is in LoS
-            if count:
-                self._nlos_count += 1
-            if self._nlos_count >= cfg.nlos_update_every:
-                if count:
-                    self._nlos_count = 0
+            # NLoS arrays: the azimuth of the IQR-smoothed DoA only (a path over the obstacle
+            # or via the ceiling keeps the azimuth, not the elevation), de-weighted and gated
+            if not used_az:
                 for st, ob, u, sm, nlos in per:
                     if sm is None or not nlos:
                         continue
                     r_i = ranges.get(st.pose.id, 1.0)
                     dt_i = (t_h - r_i / self.c) - t_e
-                    z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, sm.smoothed_unit, dt_i,
-                                                   cfg.nlos_bearing_sigma_rad)
-                    if f.mahalanobis2(z, h, rr, hx) <= cfg.gate_chi2:
-                        f.update_bearing(z, hx, h, rr)
+                    su = sm.smoothed_unit
+                    self._azimuth_update(f, st, math.atan2(float(su[1]), float(su[0])), dt_i,
+                                         cfg.nlos_az_sigma_rad)
+            if used_az:
+                p[:3, :3] -= np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
             # the NLoS level still follows spreading, offset by the obstacle's loss
             for st, ob, u, sm, nlos in per:
                 if self._n_level and nlos and sm is not None and np.isfinite(sm.median_level_db):
@@ -941,6 +961,32 @@ class Tracker:
             self._filter = AimFilter(x0, p0, f.t_s, n_level=self._n_level)
             self._resets += 1
             return
+
+    def _elevation_off(self, f: AimFilter, st: _ArrayState, u: np.ndarray) -> bool:
+        """Is the measured elevation more than ``el_gate_deg`` from the filter's (while the
+        filter itself knows its elevation to better than a third of that)?"""
+        d = st.pose.rotation.T @ (f.position - st.pose.centre_m)
+        rh = math.hypot(float(d[0]), float(d[1]))
+        r = max(math.hypot(rh, float(d[2])), 0.1)
+        el_pred = math.atan2(float(d[2]), rh)
+        el_meas = math.asin(max(-1.0, min(1.0, float(u[2]))))
+        e_el = np.array([-math.sin(el_pred) * d[0] / max(rh, 1e-6), -math.sin(el_pred) * d[1] / max(rh, 1e-6),
+                         math.cos(el_pred)])
+        e_site = st.pose.rotation @ e_el
+        sig_el = math.sqrt(max(float(e_site @ f.P[:3, :3] @ e_site), 0.0)) / r
+        gate = math.radians(self.cfg.el_gate_deg)
+        if abs(el_meas - el_pred) > gate and sig_el < gate / 3.0:
+            return True
+        # an indoor drone flies below the ceiling: an elevation that puts it higher than
+        # max_height_m above the array at the filter's horizontal range is a reflection
+        return rh > 1.0 and rh * math.tan(el_meas) > self.cfg.max_height_m
+
+    def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
+        z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
+        if f.mahalanobis2(z, h, rr, hx) > self.cfg.az_gate_chi2:
+            return False
+        f.update_linear_terms(z, hx, h, rr)
+        return True
 
     def _height_hold(self, f: AimFilter, per, motion: Motion, count: bool) -> None:
         """Indoor drones hold their altitude between climbs: outside vertical flight the
