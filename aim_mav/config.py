@@ -501,6 +501,7 @@ class Site:
     obstacles: tuple[Box, ...] = ()
     temperature_c: float = 20.0
     origin: GeodeticOrigin | None = None
+    drone: str | None = None        # profile name or path for live runs; None: identify
     source: str = ""
 
     @property
@@ -591,6 +592,7 @@ def site_from_node(node: Node, *, relative_to: Path | None) -> Site:
         obstacles=tuple(obstacles),
         temperature_c=node.float("temperature_c", 20.0, min=-40.0, max=60.0),
         origin=_origin_from(origin_node) if origin_node is not None else None,
+        drone=node.str("drone", None),
         source=node.source,
     )
     return site
@@ -602,7 +604,6 @@ def load_site(ref: str | os.PathLike[str], *, relative_to: Path | None = None) -
     path = Path(ref) if Path(ref).is_file() else resolve_named(ref, "sites", relative_to=relative_to, source="<argument>", key="site")
     node = load_yaml(path)
     site = site_from_node(node, relative_to=path.parent)
-    node.raw("mavlink", None)  # read by the live runtime
     node.done()
     return site
 

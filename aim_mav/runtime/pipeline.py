@@ -22,6 +22,7 @@ from aim_mav.records import Estimate, Observation
 __all__ = ["TrackResult", "resolve_drone", "track_recording", "iter_track", "truth_errors_m"]
 
 Mode = Literal["aim", "paper"]
+IDENTIFY_S = 10.0   # audio the identifier hears when the manifest names no drone
 
 
 @dataclass(eq=False)
@@ -39,7 +40,7 @@ class TrackResult:
 def resolve_drone(recording: Recording, *, override: str | None = None) -> tuple[DroneProfile, str]:
     """The drone profile: ``override``, the manifest's, or identified from the sound.
 
-    Identification (paper Sec. 4.2) runs on the first array's first microphone; an
+    Identification (paper Sec. 4.2) runs on the first ``IDENTIFY_S`` of the first array's first microphone; an
     "unknown" answer is an error that says how to name the drone instead.
     """
     m = recording.manifest
@@ -50,7 +51,7 @@ def resolve_drone(recording: Recording, *, override: str | None = None) -> tuple
     from aim_mav.identify import Identifier
 
     ident = Identifier.load()
-    x = recording.read_array(m.arrays[0].id)[0]
+    x = recording.read_array(m.arrays[0].id)[0, : int(IDENTIFY_S * m.sample_rate_hz)]
     result = ident.identify(x, m.sample_rate_hz)
     if result.name == "unknown":
         raise AimError(
