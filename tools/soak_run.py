@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Soak the whole live pipeline (`aim-mav run`): a looped simulated flight for N minutes.
+
+The default scenario is rendered once, played in a loop on fake ALSA arrays at real-time
+pace (aim_mav.audio.alsa_fake), captured through PortAudio, tracked and streamed to an
+in-process mock ArduPilot by :class:`aim_mav.runtime.live.LiveRunner`, exactly as
+`aim-mav run` does. Prints, every ``--report-s`` and at the end: windows processed, windows
+expected from the wall time, capture gaps, estimates sent and accepted, RSS and its growth
+since the first report, latency (median, p90) and processing headroom. Exit status 1 if a
+window was dropped, a message rejected, or RSS grew by 5 % or more (issue 7's criteria).
+
+    python tools/soak_run.py --minutes 30
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def rss_mb() -> float:
+    with open("/proc/self/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--minutes", type=float, default=30.0)
+    ap.add_argument("--report-s", type=float, default=60.0)
+    ap.add_argument("--scenario", default="default")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    from aim_mav.audio.alsa_fake import replay_manifest_live
+    from aim_mav.mavlink import MockAutopilot, OutputSpec
+    from aim_mav.runtime.live import LiveRunner
+    from aim_mav.sim import load_scenario, render
+
+    tmp = Path(tempfile.mkdtemp(prefix="aim-soak-"))
+    manifest = render(load_scenario(args.scenario), tmp / "rec", seed=args.seed)
+    from aim_mav.config import load_manifest
+
+    drone = load_manifest(manifest).drone
+    duration_s = args.minutes * 60.0
+    with replay_manifest_live(manifest, tmp / "alsa", speed=1.0, loop=True) as replay:
+        with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot", require_origin=replay.site.origin is not None) as mock:
+            runner = LiveRunner(replay.site, outputs=[OutputSpec(mock.connect_url, role="autopilot")], drone=drone,
+                                units=replay.units, scale=replay.units_per_full_scale)
+            rows: list[tuple[float, float]] = []
+            done = threading.Event()
+
+            def report() -> None:
+                t0 = time.monotonic()
+                while not done.wait(args.report_s):
+                    st = runner.stats
+                    rss = rss_mb()
+                    rows.append((time.monotonic() - t0, rss))
+                    lat = np.asarray(st.latencies_s[-2000:]) * 1e3
+                    print(f"{time.monotonic() - t0:7.0f} s  windows {st.windows:7d}  sent {st.sent:7d}  "
+                          f"gaps {dict(st.gaps) or 0}  RSS {rss:7.1f} MB  latency median "
+                          f"{np.median(lat) if lat.size else float('nan'):.2f} ms", flush=True)
+
+            threading.Thread(target=report, daemon=True).start()
+            replay.start()
+            t_start = time.monotonic()
+            stats = runner.run(duration_s=duration_s)
+            wall = time.monotonic() - t_start
+            done.set()
+            rep = mock.report()
+    expected = int(wall / 0.05)
+    growth = 100.0 * (rows[-1][1] - rows[0][1]) / rows[0][1] if len(rows) >= 2 else float("nan")
+    lat = np.asarray(stats.latencies_s) * 1e3
+    print(f"\nsoak: {wall / 60:.1f} min wall, {stats.windows} windows processed of ~{expected} expected, "
+          f"gaps {stats.gaps or 'none'}")
+    print(f"  estimates {stats.estimates}, sent {stats.sent}; mock accepted {rep.n_accepted}, rejected {rep.n_rejected} "
+          f"{rep.rejected or ''}")
+    print(f"  RSS growth since the first report: {growth:+.2f} % (limit 5 %)")
+    if lat.size:
+        print(f"  latency median {np.median(lat):.2f} ms, p90 {np.percentile(lat, 90):.2f} ms; "
+              f"headroom {stats.headroom:.1f}x real time")
+    dropped = stats.windows < expected - 5 or bool(set(stats.gaps) - {"closed"})
+    ok = not dropped and rep.n_rejected == 0 and (growth < 5.0 if np.isfinite(growth) else True)
+    print("PASS" if ok else "FAIL")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
