@@ -38,3 +38,19 @@ def test_track_missing_manifest_is_one_line(tmp_path, capsys) -> None:
     assert main(["track", str(tmp_path / "nope.yaml"), "-o", str(tmp_path / "t.csv")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no such file" in err[0]
+
+
+def test_track_wav_that_disagrees_with_manifest_is_one_line(tmp_path, capsys, rng) -> None:
+    from aim_mav.audio import write_wav
+
+    write_wav(tmp_path / "a1.wav", 44100, rng.normal(size=(6, 4410)))
+    (tmp_path / "manifest.yaml").write_text(
+        "sample_rate_hz: 48000\ndrone: dji_mini2\narrays:\n  - id: a1\n    geometry: respeaker_6mic\n"
+        "    position_m: [0, 0, 0]\n    wav: a1.wav\n    channels: [0, 1, 2, 3, 4, 5]\n")
+    assert main(["track", str(tmp_path / "manifest.yaml"), "-o", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "AudioFormatError: a1.wav: sample rate 44100 Hz; the manifest says 48000 Hz" in err[0]
+    write_wav(tmp_path / "a1.wav", 48000, rng.normal(size=(4, 4800)))
+    assert main(["track", str(tmp_path / "manifest.yaml"), "-o", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "a1.wav has 4 channels; respeaker_6mic" in err[0]

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""Benchmark `aim-mav track`: front end + tracker per 50 ms window, and real-time factor.
+
+Issue 4 asks: front end plus tracker <= 3 ms per 50 ms window, and `track` >= 15x faster
+than real time on one core. Renders (or reuses) a scenario, then runs the same pipeline as
+`aim-mav track` with BLAS/OpenMP limited to one thread, timing each stage per window.
+Prints medians over the windows of one run (the machine is shared: CPU time is printed
+beside wall time, since wall time also measures other jobs).
+
+    python tools/bench_pipeline.py                      # the 10 m square, LoS, one array
+    python tools/bench_pipeline.py --scenario paper/warehouse_4arrays
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", default="paper/square_10m_los")
+    ap.add_argument("--manifest", default=None, help="an existing recording instead of rendering --scenario")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--mode", choices=["aim", "paper"], default="aim")
+    args = ap.parse_args(argv)
+
+    from aim_mav.audio import open_recording
+    from aim_mav.frontend import FrontEnd, iter_frames
+    from aim_mav.tracking import Tracker, aids_from_manifest
+
+    if args.manifest:
+        manifest = Path(args.manifest)
+    else:
+        from aim_mav.sim import load_scenario, render
+
+        manifest = render(load_scenario(args.scenario), Path(tempfile.mkdtemp()) / "rec", seed=args.seed)
+    rec = open_recording(manifest)
+    m = rec.manifest
+    t_read = time.perf_counter()
+    audio = [rec.read_array(a.id) for a in m.arrays]
+    read_s = time.perf_counter() - t_read
+    fronts = [FrontEnd(a.placement.geometry, sample_rate_hz=m.sample_rate_hz, speed_of_sound_m_s=m.speed_of_sound_m_s,
+                       drone=m.drone, array_id=a.id, units=m.units) for a in m.arrays]
+    tracker = Tracker([a.placement for a in m.arrays], m.drone, speed_of_sound_m_s=m.speed_of_sound_m_s,
+                      mode=args.mode, aids=aids_from_manifest(m))
+    fe_ms, tr_ms = [], []
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    for frames in zip(*(iter_frames(x, m.sample_rate_hz) for x in audio)):
+        t0 = time.perf_counter()
+        obs = [fe.process(t, fr) for fe, (t, fr) in zip(fronts, frames)]
+        t1 = time.perf_counter()
+        tracker.update(frames[0][0], obs)
+        t2 = time.perf_counter()
+        fe_ms.append((t1 - t0) * 1e3)
+        tr_ms.append((t2 - t1) * 1e3)
+    wall = time.perf_counter() - wall0 + read_s
+    cpu = time.process_time() - cpu0 + read_s
+    n_arr = len(m.arrays)
+    fe, tr = np.array(fe_ms), np.array(tr_ms)
+    print(f"recording {manifest} ({rec.duration_s:.1f} s, {n_arr} array(s), {len(fe)} windows, mode {args.mode})")
+    print("| stage | median ms / window | p90 ms | per array |")
+    print("|---|---|---|---|")
+    print(f"| front end | {np.median(fe):.2f} | {np.percentile(fe, 90):.2f} | {np.median(fe) / n_arr:.2f} |")
+    print(f"| tracker | {np.median(tr):.2f} | {np.percentile(tr, 90):.2f} | |")
+    print(f"| front end + tracker | {np.median(fe + tr):.2f} | {np.percentile(fe + tr, 90):.2f} | (bar 3 ms for one array) |")
+    print(f"real-time factor (read + front end + tracker): {rec.duration_s / wall:.1f}x wall, "
+          f"{rec.duration_s / cpu:.1f}x CPU (bar 15x on one core)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
