@@ -165,7 +165,9 @@ class DoaHistory:
             rate_az_rad_s=float(abs(sl_az) * cos_m),
             chi2_az=float((sl_az / se_az) ** 2),
             rate_el_rad_s=float(abs(slope[1])),
-            chi2_el=float((slope[1] / se[1]) ** 2),
+            # elevation trend against the window's OWN residual scatter (floored at 0.3 deg):
+            # the planar-array model sigma_xy / sin(el) is far too pessimistic near the plane
+            chi2_el=float(stt * (slope[1] / max(float(resid_rms[1]), 0.005)) ** 2) if stt > 0 else 0.0,
         )
 
     def is_inlier(self, u_array: np.ndarray, *, widen: float = 2.0) -> bool:

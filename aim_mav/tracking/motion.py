@@ -67,6 +67,7 @@ class MotionConfig:
     tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
     sequence_rule: bool = True        # horizontal -> yaw only through hover (the drone brakes first)
     azimuth_rule: bool = True         # a moving azimuth is horizontal flight, whatever the peak count
+    chi2_el_moving: float = 9.0       # elevation trend z^2 (against its own scatter): elevation moves
     chi2_az_moving: float = 12.0      # azimuth trend z^2 above this (and the rate floor): azimuth moves
 
 
@@ -82,7 +83,7 @@ class MotionClassifier:
         self._ratios: list[float] = []
 
     def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
-               azimuth_moving: bool | None = None) -> Motion:
+               azimuth_moving: bool | None = None, elevation_moving: bool | None = None) -> Motion:
         """The un-smoothed class of one window. ``doa_stable=None`` (no usable DoA) keeps the
         current stability reading implied by the current class. ``azimuth_moving``: whether
         any LoS array sees its azimuth trend (None: unknown)."""
@@ -90,6 +91,8 @@ class MotionClassifier:
         if c.azimuth_rule and azimuth_moving is not None:
             if azimuth_moving:
                 return "horizontal"
+            if elevation_moving and n_peaks < 2 and self.motion != "horizontal":
+                return "vertical"      # only the elevation moves: a climb or a descent
             if doa_stable is False and n_peaks < 2 and self.motion == "horizontal":
                 # elevation alone moves in a leg flown along the line of sight: stay horizontal
                 # unless the thrust says the drone climbs or descends
@@ -115,8 +118,8 @@ class MotionClassifier:
         return classify_table1(n_peaks, doa_stable)
 
     def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
-               azimuth_moving: bool | None = None) -> Motion:
-        raw = self.decide(n_peaks, doa_stable, thrust_ratio, azimuth_moving)
+               azimuth_moving: bool | None = None, elevation_moving: bool | None = None) -> Motion:
+        raw = self.decide(n_peaks, doa_stable, thrust_ratio, azimuth_moving, elevation_moving)
         if self.config.sequence_rule and self.motion == "horizontal" and raw == "yaw":
             raw = "horizontal"
         self.raw = raw

@@ -150,6 +150,7 @@ class TrackerConfig:
     route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
     route_hold_windows: int = 3
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
+    el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
     reflect_az_sigma_rad: float = 0.035    # azimuth-only update of such a window
@@ -213,7 +214,7 @@ class TrackerSummary:
 
 
 class _ArrayState:
-    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad")
+    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -222,6 +223,7 @@ class _ArrayState:
         self.n_seen = 0
         self.n_los = 0
         self.rejects = 0
+        self.el_off_run = 0
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
@@ -393,7 +395,8 @@ class Tracker:
             if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < vr):
                 self.calib.add_hover(s)
             hint_ratio = ratio if self.calib.calibrated else None
-            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per))
+            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per),
+                                                  self._elevation_moving(per))
         motion = self._motion
 
         # ---- dynamics integrators (used by acquisition and paper mode)
@@ -552,6 +555,13 @@ class Tracker:
         if nl:
             return all(sm.spread_rad < mc.nlos_spread_rad for sm in nl)
         return None
+
+    def _elevation_moving(self, per) -> bool | None:
+        mc = self._motion_cfg
+        los_stats = [sm for st, ob, u, sm, nlos in per if sm is not None and not nlos]
+        if not los_stats:
+            return None
+        return any(sm.chi2_el > mc.chi2_el_moving and sm.rate_el_rad_s > 2 * mc.min_rate_rad_s for sm in los_stats)
 
     def _azimuth_moving(self, per) -> bool | None:
         mc = self._motion_cfg
@@ -976,7 +986,13 @@ class Tracker:
         sig_el = math.sqrt(max(float(e_site @ f.P[:3, :3] @ e_site), 0.0)) / r
         gate = math.radians(self.cfg.el_gate_deg)
         if abs(el_meas - el_pred) > gate and sig_el < gate / 3.0:
+            # a steady disagreement is the filter's fault (a missed climb), not a reflection:
+            # widen P so the elevation can pull it back
+            st.el_off_run += 1
+            if st.el_off_run % self.cfg.el_off_inflate == 0:
+                f.ekf.P[:6, :6] *= self.cfg.inflate_factor
             return True
+        st.el_off_run = 0
         # an indoor drone flies below the ceiling: an elevation that puts it higher than
         # max_height_m above the array at the filter's horizontal range is a reflection
         return rh > 1.0 and rh * math.tan(el_meas) > self.cfg.max_height_m

@@ -1,0 +1,92 @@
+"""The tracker on REAL simulator renders through the REAL front end (short clips).
+
+The synthetic observations of ``synth.py`` have none of what made the first tracker fail
+on renders: the ceiling reflection's elevation bias, one BPF peak family in forward flight
+(the front/back split is ~1.5 % at 1 m/s), reflected levels. These clips are rendered once
+per module (a few seconds of audio each) and observed with :func:`aim_mav.frontend.observe`.
+Bounds: measured on seeds 3-5 with margin (see the comments).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aim_mav.audio import open_recording
+from aim_mav.config import load_drone
+from aim_mav.eval.metrics import position_errors_m
+from aim_mav.formats import read_truth
+from aim_mav.frontend import observe
+from aim_mav.sim import load_scenario, render
+from aim_mav.tracking import Tracker, aids_from_manifest
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "params" / "scenarios" / "paper"
+
+
+def _clip(name: str, duration_s: float, seed: int, out: Path):
+    scn = dataclasses.replace(load_scenario(SCENARIOS / f"{name}.yaml"), duration_s=duration_s)
+    manifest = render(scn, out, seed=seed)
+    rec = open_recording(manifest)
+    drone = rec.manifest.drone or load_drone("dji_mini2")
+    windows = [(t, obs) for t, obs in observe(rec, drone=drone)]
+    return rec, drone, windows, read_truth(rec.manifest.truth_csv)
+
+
+def _run(rec, drone, windows, *, mode: str = "aim"):
+    m = rec.manifest
+    trk = Tracker([a.placement for a in m.arrays], drone, speed_of_sound_m_s=m.speed_of_sound_m_s, mode=mode,
+                  aids=aids_from_manifest(m))
+    ests, los = [], []
+    for t, obs in windows:
+        e = trk.update(t, obs)
+        if e is not None:
+            ests.append(e)
+            los.append(trk.los_by_array())
+    return trk, ests, los
+
+
+@pytest.fixture(scope="module")
+def square_clip(tmp_path_factory):
+    # take-off, climb to 1.5 m, and the first 8 s of the south leg of the 10 m square
+    return _clip("square_10m_los", 16.0, 3, tmp_path_factory.mktemp("square"))
+
+
+@pytest.fixture(scope="module")
+def turn_clip(tmp_path_factory):
+    # hover, then 6 m east at 1 m/s while yawing 90 deg; no take-off point, no route
+    return _clip("turn_while_moving", 9.0, 4, tmp_path_factory.mktemp("turn"))
+
+
+def test_square_clip_follows_the_drone(square_clip):
+    rec, drone, windows, truth = square_clip
+    trk, ests, los = _run(rec, drone, windows)
+    t = np.array([e.t_s for e in ests])
+    err = position_errors_m(t, np.array([e.position_m for e in ests]), truth)
+    # measured mean 0.17 m, p90 0.29 m (seed 3); seed 4: 0.22 / 0.43 m
+    assert err.mean() < 0.45, err.mean()
+    assert np.percentile(err, 90) < 0.8
+    # LoS site: every window's decision is LoS
+    assert np.mean([d["a1"] for d in los]) > 0.95
+    # the forward leg shows mostly ONE BPF family; the azimuth trend must still call it horizontal
+    mot = np.array([e.motion for e in ests])
+    true_mot = np.asarray(truth.motion_at(t))
+    horiz = true_mot == "horizontal"
+    assert horiz.sum() > 60
+    # measured 82 % (seeds 3, 4; the rest is the hysteresis at the leg's start); pure Table 1: ~25 %
+    assert np.mean(mot[horiz] == "horizontal") > 0.7
+
+
+def test_turn_clip_holds_height_and_range(turn_clip):
+    rec, drone, windows, truth = turn_clip
+    trk, ests, los = _run(rec, drone, windows)
+    t = np.array([e.t_s for e in ests])
+    p = np.array([e.position_m for e in ests])
+    err = position_errors_m(t, p, truth)
+    # without the height hold the track slid down its line of sight (height 1.5 -> 0.6 m,
+    # error > 2.5 m within a second of the fix); measured mean 0.19 m, height error <= 0.05 m
+    # (seeds 4, 5)
+    assert err.mean() < 0.5, err.mean()
+    assert np.abs(p[:, 2] - truth.position_at(t)[:, 2]).max() < 0.4
