@@ -185,7 +185,7 @@ def table(res, kinds) -> list[str]:
     return lines
 
 
-def run_all(quick: bool = False, seed: int = 20261214) -> list[str]:
+def run_all(quick: bool = False, seed: int = 20261214, *, ours_only: bool = False) -> list[str]:
     rng = np.random.default_rng(seed)
     n_ff, n_room, dur = (6, 3, 0.5) if quick else (16, 8, 1.0)
     scenes = free_field_scenes(rng, n_ff, dur)
@@ -198,6 +198,7 @@ def run_all(quick: bool = False, seed: int = 20261214) -> list[str]:
         print(f"(aim_mav.sim scenes skipped: {type(err).__name__}: {err})")
     methods = {
         "ours (srp+newton)": ours(DoaConfig()),
+        "ours (srp, no echo cancel)": ours(DoaConfig(echo_cancel=0)),
         "ours (ls, no refine)": ours(DoaConfig(method="ls", refine=False)),
         "ours (ls, 3 diagonals)": ours_diagonals(),
         "pra SRP-PHAT 2deg": pra_method("SRP"),
@@ -205,6 +206,8 @@ def run_all(quick: bool = False, seed: int = 20261214) -> list[str]:
         "pra SRP-PHAT 2deg 1-12k": pra_method("SRP", freq_range=(1000.0, 12000.0)),
         "pra NormMUSIC 2deg 1-12k": pra_method("NormMUSIC", freq_range=(1000.0, 12000.0)),
     }
+    if ours_only:
+        methods = {k: v for k, v in methods.items() if not k.startswith("pra")}
     res = evaluate(methods, scenes, pra_frames=1 if quick else 2)
     kinds = ["free field", "room, array 0.02 m up", "room, array 1 m up", "aim_mav.sim room, array 0.02 m up"]
     lines = [f"DoA per 50 ms frame, 6-mic ring; room RT60 measured {rt1:.2f} s / {rt2:.2f} s (pyroomacoustics)"]
@@ -243,5 +246,6 @@ def ours_diagonals():
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--ours-only", action="store_true", help="skip the (slow) pyroomacoustics methods")
     a = ap.parse_args()
-    print("\n".join(run_all(a.quick)))
+    print("\n".join(run_all(a.quick, ours_only=a.ours_only)))

@@ -4,7 +4,8 @@ Pieces (one implementation per algorithm): :func:`iter_frames`; BPF families
 (:class:`BpfAnalyzer`, :func:`estimate_bpf`, :func:`find_peaks`, :func:`bpf_spectrum`);
 GCC-PHAT per pair (:func:`gcc_phat`), least-squares DoA over all pairs (:func:`ls_doa`)
 with the paper's eq. 2 as the 4-mic special case (:func:`doa_eq2`), the per-frame
-estimator with SRP-PHAT refinement (:class:`DoaEstimator`); input checks, level and SNR
+estimator with SRP-PHAT refinement (:class:`DoaEstimator`) after echo cancellation
+(:class:`EchoCanceller`); input checks, level and SNR
 (:func:`check_input`, :func:`band_level_db`); the whole stage (:class:`FrontEnd`,
 :func:`observe`). MFCC lives in :mod:`aim_mav.frontend.mfcc`.
 """
@@ -13,6 +14,7 @@ from aim_mav.frontend.bpf import BpfAnalyzer, BpfConfig, bpf_spectrum, estimate_
 from aim_mav.frontend.doa import (
     DoaConfig,
     DoaEstimator,
+    EchoCanceller,
     array_pairs,
     doa_eq2,
     gcc_phat,
@@ -35,6 +37,7 @@ __all__ = [
     "find_peaks",
     "DoaConfig",
     "DoaEstimator",
+    "EchoCanceller",
     "array_pairs",
     "doa_eq2",
     "gcc_phat",

@@ -36,6 +36,14 @@ per-pair aliasing limits the joint response still has one peak near the start, s
 higher harmonics and the rotor broadband sharpen the direction, and a reflection that
 misleads a few pairs' peaks does not move the joint maximum much.
 
+Echo cancellation (on by default, :class:`EchoCanceller`): before the spectra, the two
+strongest discrete echoes 2-16 ms after the direct sound (a ceiling above a low drone, a
+near wall) are removed from each microphone by a one-tap delayed linear prediction.
+A ceiling image lifts a low drone's elevation (the ``b^2`` image term of GCC-PHAT pulls
+the SRP maximum toward it): on the 18 m hall render (tools/doa_bias.py) the signed median
+elevation error at true elevation < 8 deg drops from +2.5 to +1.5 deg, 8-12 deg from +1.8
+to +1.1, 12-20 deg from +1.2 to +0.7, at ~0.4 ms per window.
+
 Quality: ``sharpness`` is the normalised steered response at the answer (1: every pair
 and bin in phase; ~0 for unrelated noise), ``residual_s`` the rms distance from each
 pair's fitted TDoA to its own nearest GCC peak; ``quality = sqrt(sharpness) *
@@ -49,6 +57,7 @@ from typing import Literal
 
 import numpy as np
 import scipy.fft as sfft
+from scipy.ndimage import uniform_filter1d
 
 from aim_mav.config import ArrayGeometry
 from aim_mav.errors import AudioFormatError, ConfigError
@@ -62,6 +71,7 @@ __all__ = [
     "ls_doa",
     "doa_eq2",
     "tdoa_from_direction",
+    "EchoCanceller",
 ]
 
 
@@ -84,6 +94,9 @@ class DoaConfig:
     every n-th bin of the Hann spectrum (neighbouring bins of a Hann window are strongly
     correlated, so 2 costs little accuracy and halves the work; the lag period
     n_fft / stride stays far above the +-13-sample delays).
+    ``echo_cancel``: how many discrete echoes per microphone :class:`EchoCanceller`
+    removes before the spectra (0: off); ``echo_lag_s``: the echo delays searched (after
+    the direct sound); ``echo_smooth_bins``: the spectral-envelope width of its whitening.
     """
 
     band_hz: tuple[float, float] = (1000.0, 12000.0)
@@ -96,6 +109,9 @@ class DoaConfig:
     phat_beta: float = 1.0
     fft_oversample: int = 1
     bin_stride: int = 2
+    echo_cancel: int = 2
+    echo_lag_s: tuple[float, float] = (0.002, 0.016)
+    echo_smooth_bins: int = 31
 
 
 def array_pairs(n_mics: int) -> np.ndarray:
@@ -232,6 +248,112 @@ def gcc_phat(
     return float(lag[0] / sample_rate_hz), float(h[0])
 
 
+class EchoCanceller:
+    """Removes the strongest discrete echoes of each microphone (ceiling, near walls).
+
+    Why: a first-order image source (the ceiling above a low drone, amplitude b ~ 0.3) is
+    the same rotor noise ``T`` = 2-16 ms later from a much higher elevation. Its own
+    cross-spectra (the ``b^2`` term of GCC-PHAT, at small lags where the direct TDoAs are)
+    pull the steered-response maximum toward it; at low elevation a shift of |v| by 0.003
+    is already 1.5 deg (``d el = -d|v| / sin(el)``). The direct x echo cross-terms sit at
+    lags near ``T``, far outside the +-13-sample TDoA search, so they do not bias; the echo
+    must be removed before the cross-spectra are formed.
+
+    Model per microphone: ``x(t) = s(t) + b s(t - T)`` with ``s`` broadband (the rotor
+    noise is neither periodic nor onset-bearing, so nothing else of it is predictable at
+    lags of milliseconds). Its spectrally whitened autocorrelation ``rho(l)`` (whitening by
+    a ``smooth_bins`` moving-average envelope of ``|X|^2``, which flattens colour and tones
+    but keeps the echo's ripple of period ``1/T``) peaks at ``l = T`` with
+    ``rho = b / (1 + b^2)`` (scaled by the overlap ``(n - T) / n`` of a finite frame), so
+    ``b = (1 - sqrt(1 - 4 rho^2)) / (2 rho)``; ``T`` is refined by a parabola (sub-sample).
+    The inverse-echo filter ``y(t) = x(t) - b x(t - T)`` (applied as
+    ``Y = X (1 - b exp(-j w T))`` on a grid padded by the largest lag, so the shift is
+    linear, not circular) leaves ``-b^2 s(t - 2T)``: the echo's power drops from ``b^2`` to
+    ``b^4``. Repeated ``n_echo`` times (next strongest echo). This is a one-tap form of
+    delayed linear prediction (the prediction delay of WPE dereverberation; Nakatani et
+    al. 2010, "Speech dereverberation based on variance-normalized delayed linear
+    prediction", IEEE TASLP 18(7)); multi-tap predictors (13 taps around T) measured no
+    better on the 18 m hall render and cost 5x more. The first ``T`` samples of a frame
+    keep their echo (no earlier audio); the Hann window weighs them little.
+
+    Echoes shorter than ``lag_s[0]`` (the floor under an array on the floor: a few
+    samples) are inseparable in time and left alone. The filter acts only on the
+    ``apply_hz`` band (the DoA band); the returned audio is for the DoA only.
+    """
+
+    def __init__(
+        self,
+        *,
+        sample_rate_hz: float,
+        n_samples: int,
+        n_echo: int = 2,
+        lag_s: tuple[float, float] = (0.002, 0.016),
+        search_hz: tuple[float, float] = (1000.0, 12000.0),
+        apply_hz: tuple[float, float] = (400.0, 12000.0),
+        smooth_bins: int = 31,
+    ) -> None:
+        if n_echo < 0:
+            raise ConfigError(f"echo_cancel={n_echo}; expected >= 0 echoes")
+        if not 0 < lag_s[0] < lag_s[1] or lag_s[1] * sample_rate_hz >= n_samples / 2:
+            raise ConfigError(f"echo_lag_s={lag_s}; expected 0 < min < max < half the window ({n_samples / sample_rate_hz / 2:g} s)")
+        self.fs = float(sample_rate_hz)
+        self.n = int(n_samples)
+        self.n_echo = int(n_echo)
+        self.l1 = max(2, int(round(lag_s[0] * self.fs)))
+        self.l2 = int(round(lag_s[1] * self.fs))
+        self.nf = sfft.next_fast_len(self.n + self.l2 + 4, real=True)
+        f = np.fft.rfftfreq(self.nf, 1.0 / self.fs)
+        self.apply = np.nonzero((f >= apply_hz[0]) & (f <= min(apply_hz[1], 0.45 * self.fs)))[0]
+        fa = f[self.apply]
+        self.search = np.nonzero((fa >= search_hz[0]) & (fa <= search_hz[1]))[0]  # within apply
+        self.w_apply = (2 * np.pi * fa / self.fs).astype(np.float32)  # rad per sample
+        self.smooth = int(smooth_bins)
+        self.detect_sigma = 4.0
+        self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
+        self._w = np.zeros((0, len(f)))
+
+    def __call__(self, x: np.ndarray, *, info: list | None = None) -> np.ndarray:
+        """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input)."""
+        if self.n_echo == 0:
+            return x
+        n_mics, n = x.shape
+        spec = sfft.rfft(x, self.nf, axis=-1)
+        xa = spec[:, self.apply]
+        if self._w.shape[0] != n_mics:
+            self._w = np.zeros((n_mics, self.nf // 2 + 1))
+        w_full = self._w
+        cols = self.apply[self.search]
+        rows = np.arange(n_mics)
+        for _ in range(self.n_echo):
+            xs = xa[:, self.search]
+            p = xs.real**2 + xs.imag**2
+            env = uniform_filter1d(p, self.smooth, axis=1, mode="nearest")
+            w_full[:, cols] = p / np.maximum(env, 1e-300)
+            r = sfft.irfft(w_full, self.nf, axis=-1)
+            seg = r[:, self.l1:self.l2]
+            k = np.clip(np.argmax(seg, axis=1), 1, seg.shape[1] - 2)
+            y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
+            den = y0 - 2 * y1 + y2
+            delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+            delta = np.clip(delta, -0.5, 0.5)
+            lag = self.l1 + k + delta
+            r0 = r[:, 0]
+            rho = np.where(r0 > 0, (y1 - 0.25 * (y0 - y2) * delta) / np.where(r0 > 0, r0, 1.0), 0.0)
+            # detection: without an echo, rho ~ N(0, 1 / n_eff) with n_eff = 2 B (n - lag) / fs
+            # independent samples in the searched band B; its largest value over the searched
+            # lags reaches ~3.5 sigma, so only rho above detect_sigma counts
+            n_eff = self.two_b_over_fs * np.maximum(n - lag, 1.0)
+            rho = np.where(rho * np.sqrt(n_eff) > self.detect_sigma, rho, 0.0)
+            rho = np.clip(rho * n / np.maximum(n - lag, 1.0), 0.0, 0.49)
+            b = np.where(rho > 1e-6, (1 - np.sqrt(1 - 4 * rho**2)) / (2 * np.maximum(rho, 1e-6)), 0.0)
+            if info is not None:
+                info.append((lag, b))
+            ph = np.multiply.outer(lag.astype(np.float32), self.w_apply)  # <= ~1e3 rad: float32 phase error ~1e-4
+            xa = xa - (b[:, None] * (np.cos(ph) - 1j * np.sin(ph))) * xa
+        spec[:, self.apply] = xa
+        return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
+
+
 class DoaEstimator:
     """GCC-PHAT + least-squares (+ SRP-PHAT Newton) DoA for one planar array.
 
@@ -295,12 +417,21 @@ class DoaEstimator:
         i0 = np.clip(np.floor(lag).astype(int), 0, 2 * self.lmax - 1)
         self.grid_frac = lag - i0
         self.grid_i0 = i0 + (2 * self.lmax + 1) * np.arange(len(self.pairs))[None, :]
+        self.echo = EchoCanceller(
+            sample_rate_hz=self.fs, n_samples=self.n_samples, n_echo=config.echo_cancel, lag_s=config.echo_lag_s,
+            search_hz=(lo, hi), apply_hz=(c_lo, hi), smooth_bins=config.echo_smooth_bins,
+        ) if config.echo_cancel else None
         every = np.arange(len(self.pairs))
         self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
 
     def spectra(self, frame: np.ndarray, *, dc_free: bool = False) -> np.ndarray:
-        """Hann-windowed spectra of the frame (its mean removed unless ``dc_free``), band bins only [shape=(n_mics, n_bins)]."""
+        """Hann-windowed spectra of the frame (its mean removed unless ``dc_free``), band bins only [shape=(n_mics, n_bins)].
+
+        A full-length frame is first echo-cancelled (``DoaConfig.echo_cancel``).
+        """
         x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
+        if self.echo is not None and x.shape[1] == self.n_samples:
+            x = self.echo(x)
         return sfft.rfft(x * self.window, self.n_fft, axis=-1)[:, self.bins]
 
     def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
