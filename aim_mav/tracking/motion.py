@@ -67,6 +67,7 @@ class MotionConfig:
     tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
     sequence_rule: bool = True        # horizontal -> yaw only through hover (the drone brakes first)
     azimuth_rule: bool = True         # a moving azimuth is horizontal flight, whatever the peak count
+    smooth_resid_ratio: float = 2.0   # ... and only if the DoA is smooth (not jumping between paths)
     chi2_el_moving: float = 9.0       # elevation trend z^2 (against its own scatter): elevation moves
     chi2_az_moving: float = 12.0      # azimuth trend z^2 above this (and the rate floor): azimuth moves
 
@@ -99,9 +100,10 @@ class MotionClassifier:
                 if thrust_ratio is None or thrust_ratio != thrust_ratio or abs(thrust_ratio - 1.0) < 3 * c.vertical_ratio:
                     return "horizontal"
                 return "vertical"
-            if doa_stable is not False and n_peaks < 2 and thrust_ratio is not None and thrust_ratio == thrust_ratio:
-                pass  # the thrust hint below may still call it vertical
-            elif doa_stable is not False:
+            if not elevation_moving:
+                # neither the azimuth nor (smoothly) the elevation moves: an "unstable" DoA is
+                # a DoA jumping between paths (NLoS), not motion; the thrust hint below may
+                # still call it vertical
                 doa_stable = True
         if doa_stable is None:
             doa_stable = self.motion in ("hover", "yaw")

@@ -149,6 +149,8 @@ class TrackerConfig:
     route_sigma_m: float = 0.3
     route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
     route_hold_windows: int = 3
+    route_speed_sigma_m_s: float = 0.3     # deaf on a route: velocity along the segment at the last leg's speed
+    route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
@@ -299,6 +301,7 @@ class Tracker:
                                 f"el_deg, got {config.el_bias_table_deg!r}")
         self._el_bias = None if tab is None else (tab[:, 0].copy(), tab[:, 1].copy())
         self._z_hold: float | None = None
+        self._leg_speed = 0.0
         self._hold_quiet = 0
         # the acoustic a_z drives the prediction only in vertical flight: in hover a small
         # thrust-calibration error integrates into a height drift that a single array's
@@ -358,6 +361,9 @@ class Tracker:
             w_n = self.cfg.nlos.paper_window_s if self.mode == "paper" else self.cfg.nlos.window_s
             stats_n = st.hist.stats(w_n, t_h, self.cfg.bearing_sigma_rad)
             nlos = st.nlos.update(stats_n) if u is not None else st.nlos.nlos
+            # an array whose elevation keeps disagreeing with the direct path's (a reflection
+            # or a diffraction dominates) is NLoS too: its azimuth only is used
+            nlos = nlos or (self.mode == "aim" and st.el_bad >= 0.5)
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
             if self._motion_cfg.window_s == w_n:
@@ -561,7 +567,8 @@ class Tracker:
         los_stats = [sm for st, ob, u, sm, nlos in per if sm is not None and not nlos]
         if not los_stats:
             return None
-        return any(sm.chi2_el > mc.chi2_el_moving and sm.rate_el_rad_s > 2 * mc.min_rate_rad_s for sm in los_stats)
+        return any(sm.chi2_el > mc.chi2_el_moving and sm.rate_el_rad_s > 2 * mc.min_rate_rad_s
+                   and sm.resid_ratio < mc.smooth_resid_ratio for sm in los_stats)
 
     def _azimuth_moving(self, per) -> bool | None:
         mc = self._motion_cfg
@@ -571,7 +578,7 @@ class Tracker:
             nl = [sm for st, ob, u, sm, nlos in per if sm is not None]
             if not nl:
                 return None
-            return any(sm.chi2_az > 2 * mc.chi2_az_moving and sm.rate_az_rad_s > 3 * mc.min_rate_rad_s for sm in nl)
+            return any(sm.chi2_az > mc.chi2_az_moving and sm.rate_az_rad_s > 2 * mc.min_rate_rad_s for sm in nl)
         return any(sm.chi2_az > mc.chi2_az_moving and sm.rate_az_rad_s > mc.min_rate_rad_s for sm in los_stats)
 
     # ================================================================== acquisition
@@ -776,7 +783,7 @@ class Tracker:
             self._nlos_count = 0
             self._last_los_t = t_h
         # ---- divergence: LoS bearings consistently gated out -> re-acquire from scratch
-        if self._rejects >= cfg.reinit_after_rejects:
+        if self._rejects >= cfg.reinit_after_rejects and self._route is None:
             self._rejects = 0
             self._notes.append(f"hold the track at t={t_h:.2f} s: LoS bearings rejected for "
                                f"{cfg.reinit_after_rejects} windows, re-acquired")
@@ -892,6 +899,10 @@ class Tracker:
                 self._rejects += 1
             elif used_los:
                 self._rejects = 0
+        if count and motion == "horizontal" and any(u is not None for st, ob, u, sm, nlos in per):
+            vh = float(np.hypot(*f.velocity[:2]))
+            if vh > 0.3:
+                self._leg_speed += 0.05 * (vh - self._leg_speed)
         recent_los = used_los or (self._last_los_t is not None and t_h - self._last_los_t < cfg.speed_los_memory_s)
         if not used_los:
             p = f.P
@@ -905,8 +916,13 @@ class Tracker:
                     r_i = ranges.get(st.pose.id, 1.0)
                     dt_i = (t_h - r_i / self.c) - t_e
                     su = sm.smoothed_unit
-                    self._azimuth_update(f, st, math.atan2(float(su[1]), float(su[0])), dt_i,
-                                         cfg.nlos_az_sigma_rad)
+                    ok = self._azimuth_update(f, st, math.atan2(float(su[1]), float(su[0])), dt_i,
+                                              cfg.nlos_az_sigma_rad)
+                    if count and u is not None and cfg.el_gate_deg > 0:
+                        # does the elevation come back to the direct path's? (el_bad decays)
+                        off = self._elevation_off(f, st, u, count_run=False)
+                        st.el_bad += cfg.el_bad_rate * ((1.0 if off else 0.0) - st.el_bad)
+                    used_az |= ok and st.el_bad >= 0.5 and not st.nlos.nlos
             if used_az:
                 p[:3, :3] -= np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
             # the NLoS level still follows spreading, offset by the obstacle's loss
@@ -915,8 +931,13 @@ class Tracker:
                     f.level(2 * self._level_index[st.pose.id] + 1, st.pose.centre_m,
                             sm.median_level_db - self._level_thrust_db(), cfg.level_nlos_sigma_db, cfg.gate_chi2)
 
-        # ---- motion pseudo-measurements
-        if heard:
+        # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
+        # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
+        # filter then coasts at constant velocity, the height held)
+        any_los = any(u is not None and not nlos for st, ob, u, sm, nlos in per)
+        if heard and not any_los:
+            f.zero_velocity((2,), cfg.level_sigma_m_s)
+        elif heard:
             still_raw = self.classifier.raw in ("hover", "yaw")
             if motion in ("hover", "yaw") and still_raw and abs(a_in) < cfg.zupt_max_accel_m_s2:
                 f.zero_velocity((0, 1, 2), cfg.zupt_sigma_m_s)
@@ -960,10 +981,16 @@ class Tracker:
         for st, ob, u, sm, nlos in per:
             if u is None or nlos:
                 continue
-            r = float(np.linalg.norm(f.position - st.pose.centre_m))
+            # the azimuth only (the elevation may be a reflection's): same height and horizontal
+            # range, turned to the measured azimuth
+            d = f.position - st.pose.centre_m
+            r = float(np.linalg.norm(d))
+            rh = math.hypot(float(d[0]), float(d[1]))
             u_site = st.pose.to_site(u)
-            p = st.pose.centre_m + r * u_site
-            cov = np.outer(u_site, u_site) * 1.0 + np.eye(3) * (0.05 * r) ** 2
+            az = math.atan2(float(u_site[1]), float(u_site[0]))
+            p = np.array([st.pose.centre_m[0] + rh * math.cos(az), st.pose.centre_m[1] + rh * math.sin(az),
+                          float(f.position[2])])
+            cov = np.eye(3) * (0.1 * r) ** 2
             x0 = np.r_[p, 0.0, 0.0, 0.0]
             p0 = np.zeros((6, 6))
             p0[:3, :3] = cov
@@ -972,7 +999,7 @@ class Tracker:
             self._resets += 1
             return
 
-    def _elevation_off(self, f: AimFilter, st: _ArrayState, u: np.ndarray) -> bool:
+    def _elevation_off(self, f: AimFilter, st: _ArrayState, u: np.ndarray, *, count_run: bool = True) -> bool:
         """Is the measured elevation more than ``el_gate_deg`` from the filter's (while the
         filter itself knows its elevation to better than a third of that)?"""
         d = st.pose.rotation.T @ (f.position - st.pose.centre_m)
@@ -988,8 +1015,8 @@ class Tracker:
         if abs(el_meas - el_pred) > gate and sig_el < gate / 3.0:
             # a steady disagreement is the filter's fault (a missed climb), not a reflection:
             # widen P so the elevation can pull it back
-            st.el_off_run += 1
-            if st.el_off_run % self.cfg.el_off_inflate == 0:
+            st.el_off_run += 1 if count_run else 0
+            if count_run and st.el_off_run % self.cfg.el_off_inflate == 0:
                 f.ekf.P[:6, :6] *= self.cfg.inflate_factor
             return True
         st.el_off_run = 0
@@ -1035,29 +1062,47 @@ class Tracker:
         if self._z_hold is not None:
             f.altitude(self._z_hold, cfg.height_hold_sigma_m)
 
-    def _route_segment_from_bearings(self, per) -> None:
+    def _route_segment_from_bearings(self, per, f_pos: np.ndarray) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).
 
         A single array's range is its weak direction (and the ceiling reflection biases the
         elevation up, i.e. the range short), so "the segment nearest the estimate" keeps a
         track on the leg it was on after the drone turned a corner: the bearing of the next
         leg also crosses the current one, closer to the array. Instead each of the segments
-        ``seg .. seg+2`` is scored by the smallest angular distance between the measured
+        ``seg, seg+1`` is scored by the smallest angular distance between the measured
         direction and the directions to points along the segment (azimuth at full weight,
-        elevation at ``1 / route_el_deweight``); a later segment that wins
+        elevation at ``1 / route_el_deweight``, NLoS arrays by their smoothed azimuth alone)
+        once the estimate has come within ``route_advance_m`` (or 30 % of its length) of the
+        current segment's end, along the segment (past the end counts); the next segment that wins
         ``route_hold_windows`` windows in a row becomes the current one (progress is monotonic).
         """
         route = self._route
         seg = self._route_seg
-        hi = min(seg + 3, route.shape[0] - 1)
+        hi = min(seg + 2, route.shape[0] - 1)
         if hi - seg < 2:
+            return
+        # the drone must have flown most of the current segment first (an azimuth alone fits
+        # the far leg as well as the near one)
+        a, b = route[seg], route[seg + 1]
+        ab = b - a
+        L = max(float(np.linalg.norm(ab)), 1e-6)
+        along = float((f_pos - a) @ ab) / L          # may exceed L: past the end
+        if L - along > max(self.cfg.route_advance_m, 0.3 * L):
+            self._route_cand, self._route_cand_n = -1, 0
             return
         s = np.linspace(0.0, 1.0, 41)
         scores = np.zeros(hi - seg)
         n_b = 0
         for st, ob, u, sm, nlos in per:
-            if u is None or nlos:
+            if nlos:
+                # NLoS: the smoothed azimuth only
+                if sm is None:
+                    continue
+                u, el_w = sm.smoothed_unit, 1e3
+            elif u is None:
                 continue
+            else:
+                el_w = self.cfg.route_el_deweight
             n_b += 1
             az_m = math.atan2(float(u[1]), float(u[0]))
             el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
@@ -1068,9 +1113,11 @@ class Tracker:
                 az = np.arctan2(d[:, 1], d[:, 0])
                 el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
                 daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
-                e2 = (daz * np.cos(el)) ** 2 + ((el - el_m) / self.cfg.route_el_deweight) ** 2
+                e2 = (daz * np.cos(el)) ** 2 + ((el - el_m) / el_w) ** 2
                 scores[j] += float(e2.min())
         if n_b == 0:
+            if along >= L and seg + 1 < route.shape[0] - 1:
+                self._route_seg = seg + 1          # deaf: dead-reckoned past the end
             return
         k_best = seg + int(np.argmin(scores))
         if k_best <= seg:
@@ -1090,7 +1137,18 @@ class Tracker:
         if np.isfinite(z_alt):
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
-            self._route_segment_from_bearings(per)
+            self._route_segment_from_bearings(per, f.position)
+            deaf = not any(u is not None or (sm is not None and nlos) for st, ob, u, sm, nlos in per)
+            if deaf and self._leg_speed > 0.2:
+                # no DoA at all (deep NLoS): the drone follows its route; keep it moving along
+                # the current segment at the speed of the last LoS leg
+                a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
+                d = b - a
+                n = float(np.linalg.norm(d))
+                if n > 1e-6 and abs(d[2]) < 0.5 * n:
+                    h = np.zeros((2, f.n))
+                    h[0, 3], h[1, 4] = 1.0, 1.0
+                    f.update_linear(self._leg_speed * d[:2] / n, h, np.eye(2) * cfg.route_speed_sigma_m_s**2)
             n1, n2, foot, _ = _route_normal(self._route, f.position, self._route_seg, span=1)
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
