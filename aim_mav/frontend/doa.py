@@ -182,7 +182,7 @@ def doa_eq2(tau_31_s: float, tau_42_s: float, *, diagonal_m: float, speed_of_sou
 
 def _phat(c: np.ndarray, beta: float) -> np.ndarray:
     mag = np.abs(c)
-    floor = 1e-12 * (mag.max() + 1e-300)
+    floor = 1e-12 * mag.max() + 1e-30  # (float32: 1e-300 would underflow)
     if beta == 1.0:
         return c / (mag + floor)
     return c / (mag + floor) ** beta
@@ -303,41 +303,49 @@ class EchoCanceller:
         self.l2 = int(round(lag_s[1] * self.fs))
         self.nf = sfft.next_fast_len(self.n + self.l2 + 4, real=True)
         f = np.fft.rfftfreq(self.nf, 1.0 / self.fs)
-        self.apply = np.nonzero((f >= apply_hz[0]) & (f <= min(apply_hz[1], 0.45 * self.fs)))[0]
-        fa = f[self.apply]
-        self.search = np.nonzero((fa >= search_hz[0]) & (fa <= search_hz[1]))[0]  # within apply
+        ia = np.nonzero((f >= apply_hz[0]) & (f <= min(apply_hz[1], 0.45 * self.fs)))[0]
+        fa = f[ia]
+        iss = np.nonzero((fa >= search_hz[0]) & (fa <= search_hz[1]))[0]  # within apply
+        if len(iss) < 4 * smooth_bins:
+            raise ConfigError(f"echo search band {search_hz} Hz holds {len(iss)} bins; needs >= {4 * smooth_bins}")
+        self.apply = slice(int(ia[0]), int(ia[-1]) + 1)
+        self.search = slice(int(iss[0]), int(iss[-1]) + 1)
         self.w_apply = (2 * np.pi * fa / self.fs).astype(np.float32)  # rad per sample
         self.smooth = int(smooth_bins)
         self.detect_sigma = 4.0
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
-        self._w = np.zeros((0, len(f)))
+        self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
     def __call__(self, x: np.ndarray, *, info: list | None = None) -> np.ndarray:
-        """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input)."""
+        """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input), float32.
+
+        ``info``, if given, receives ``(lag_samples, b)`` per microphone for each echo.
+        """
         if self.n_echo == 0:
             return x
         n_mics, n = x.shape
-        spec = sfft.rfft(x, self.nf, axis=-1)
-        xa = spec[:, self.apply]
+        spec = sfft.rfft(x.astype(np.float32, copy=False), self.nf, axis=-1)  # complex64
+        xa = spec[:, self.apply]  # a view (the band is a slice): filtered in place
+        ss = self.search
         if self._w.shape[0] != n_mics:
-            self._w = np.zeros((n_mics, self.nf // 2 + 1))
+            self._w = np.zeros((n_mics, self.nf // 2 + 1), np.float32)
         w_full = self._w
-        cols = self.apply[self.search]
+        cols = slice(self.apply.start + ss.start, self.apply.start + ss.stop)
         rows = np.arange(n_mics)
         for _ in range(self.n_echo):
-            xs = xa[:, self.search]
-            p = xs.real**2 + xs.imag**2
+            xs = xa[:, ss]
+            p = xs.real * xs.real + xs.imag * xs.imag
             env = uniform_filter1d(p, self.smooth, axis=1, mode="nearest")
-            w_full[:, cols] = p / np.maximum(env, 1e-300)
+            np.divide(p, np.maximum(env, 1e-30, out=env), out=w_full[:, cols])
             r = sfft.irfft(w_full, self.nf, axis=-1)
             seg = r[:, self.l1:self.l2]
             k = np.clip(np.argmax(seg, axis=1), 1, seg.shape[1] - 2)
-            y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
+            y0, y1, y2 = (seg[rows, k - 1].astype(float), seg[rows, k].astype(float), seg[rows, k + 1].astype(float))
             den = y0 - 2 * y1 + y2
             delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
             delta = np.clip(delta, -0.5, 0.5)
             lag = self.l1 + k + delta
-            r0 = r[:, 0]
+            r0 = r[:, 0].astype(float)
             rho = np.where(r0 > 0, (y1 - 0.25 * (y0 - y2) * delta) / np.where(r0 > 0, r0, 1.0), 0.0)
             # detection: without an echo, rho ~ N(0, 1 / n_eff) with n_eff = 2 B (n - lag) / fs
             # independent samples in the searched band B; its largest value over the searched
@@ -348,9 +356,16 @@ class EchoCanceller:
             b = np.where(rho > 1e-6, (1 - np.sqrt(1 - 4 * rho**2)) / (2 * np.maximum(rho, 1e-6)), 0.0)
             if info is not None:
                 info.append((lag, b))
-            ph = np.multiply.outer(lag.astype(np.float32), self.w_apply)  # <= ~1e3 rad: float32 phase error ~1e-4
-            xa = xa - (b[:, None] * (np.cos(ph) - 1j * np.sin(ph))) * xa
-        spec[:, self.apply] = xa
+            live = np.nonzero(b > 0)[0]
+            if len(live) == 0:
+                break
+            # phases <= ~1e3 rad: float32 error ~1e-4 rad
+            ph = np.multiply.outer(lag[live].astype(np.float32), self.w_apply)
+            fac = np.empty(ph.shape, np.complex64)
+            bb = b[live, None].astype(np.float32)
+            fac.real = 1.0 - bb * np.cos(ph)
+            fac.imag = bb * np.sin(ph)
+            xa[live] *= fac
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
 
 
@@ -385,16 +400,22 @@ class DoaEstimator:
         self.max_lag = self.dist_m / self.c * self.fs
         pad = 2 * int(np.ceil(self.max_lag.max())) + 4
         self.n_fft = sfft.next_fast_len(max(config.fft_oversample, 1) * self.n_samples + pad, real=True)
-        self.window = np.hanning(self.n_samples + 2)[1:-1]
+        self.window = np.hanning(self.n_samples + 2)[1:-1].astype(np.float32)
         f = np.fft.rfftfreq(self.n_fft, 1.0 / self.fs)
         lo, hi = config.band_hz
         hi = min(hi, 0.45 * self.fs)
         c_lo = min(config.coarse_min_hz, lo)
         # spectra cover both bands; the fine (SRP/Newton) band is a subset of them
-        self.bins = np.nonzero((f >= c_lo) & (f <= hi))[0][:: max(1, config.bin_stride)]
+        # float32 spectra and tables: every sum here is over <= ~600 bins of unit-magnitude
+        # terms (relative error ~1e-6, far below a frame's noise) at half the memory traffic
+        ib = np.nonzero((f >= c_lo) & (f <= hi))[0]
+        if len(ib) == 0:
+            raise ConfigError(f"DoA band {config.band_hz} Hz holds no bins at {self.fs:g} Hz")
+        self.bins = slice(int(ib[0]), int(ib[-1]) + 1, max(1, config.bin_stride))
         fb_all = f[self.bins]
-        self.fine = np.nonzero(fb_all >= lo)[0]
-        if len(self.fine) < 4:
+        fine = np.nonzero(fb_all >= lo)[0]
+        self.fine = slice(int(fine[0]) if len(fine) else len(fb_all), len(fb_all))
+        if len(fine) < 4:
             raise ConfigError(f"DoA band {config.band_hz} Hz holds fewer than 4 bins at {self.fs:g} Hz")
         fb = fb_all[self.fine]
         self.omega = 2 * np.pi * fb
@@ -403,10 +424,10 @@ class DoaEstimator:
         self.omega_sq32 = self.omega_sq.astype(np.float32)
         alias_hz = self.c / (2 * self.dist_m)
         top = np.minimum(alias_hz, config.coarse_max_hz)
-        self.coarse_w = ((fb_all[None, :] <= top[:, None]) & (fb_all[None, :] >= config.coarse_min_hz)).astype(float)
+        self.coarse_w = ((fb_all[None, :] <= top[:, None]) & (fb_all[None, :] >= config.coarse_min_hz)).astype(np.float32)
         self.coarse_norm = np.maximum(self.coarse_w.sum(axis=1), 1.0)
         self.lmax = int(np.ceil(self.max_lag.max())) + 2
-        self.lag_exp_all = lag_phasors(2 * np.pi * fb_all, self.fs, self.lmax)  # (n_bins, n_lags)
+        self.lag_exp_all = lag_phasors(2 * np.pi * fb_all, self.fs, self.lmax).astype(np.complex64)  # (n_bins, n_lags)
         self.lag_exp = self.lag_exp_all[self.fine]
         step = config.grid_step
         gx = np.arange(-1.0, 1.0 + 1e-9, step)
@@ -432,7 +453,7 @@ class DoaEstimator:
         x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
         if self.echo is not None and x.shape[1] == self.n_samples:
             x = self.echo(x)
-        return sfft.rfft(x * self.window, self.n_fft, axis=-1)[:, self.bins]
+        return sfft.rfft(x.astype(np.float32, copy=False) * self.window, self.n_fft, axis=-1)[:, self.bins]
 
     def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
         """DoA from band spectra (:meth:`spectra`); ``live`` masks microphones to ignore.
@@ -459,7 +480,7 @@ class DoaEstimator:
         c_hat = c_hat[:, self.fine]
         if self.config.method == "srp":
             v = self._grid_start(gcc_table(c_hat, self.lag_exp), sel, v)
-        parts = (c_hat.real.astype(np.float32), c_hat.imag.astype(np.float32))
+        parts = (np.ascontiguousarray(c_hat.real, np.float32), np.ascontiguousarray(c_hat.imag, np.float32))
         v, j, g_tau, h_tau = self._refine(parts, d, v, self.config.refine_iterations if self.config.refine else 0)
         r = float(np.hypot(*v))
         if r > 1.0:
@@ -468,7 +489,7 @@ class DoaEstimator:
         # sharpness: the normalised steered response at the answer (1: every pair and bin in
         # phase); residual: rms distance from each pair's fitted TDoA to its own nearest GCC
         # peak (one Newton step on the pair's GCC, whole band)
-        sharp = float(np.clip(j / (len(sel) * len(self.fine)), 0.0, 1.0))
+        sharp = float(np.clip(j / (len(sel) * len(self.omega)), 0.0, 1.0))
         off = np.where(h_tau < 0, -g_tau / np.where(h_tau < 0, h_tau, -1.0), 1.0 / self.fs)
         resid = float(np.sqrt(np.mean(np.minimum(np.abs(off), 2.0 / self.fs) ** 2)))
         # quality: coherence of the fit, discounted by the pair misfit (0.25 sample scale)
