@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     lat = np.asarray(stats.latencies_s) * 1e3
     print(f"\nsoak: {wall / 60:.1f} min wall, {stats.windows} windows processed of ~{expected} expected, "
           f"gaps {stats.gaps or 'none'}")
-    print(f"  estimates {stats.estimates}, sent {stats.sent}; mock accepted {rep.n_accepted}, rejected {rep.n_rejected} "
+    print(f"  estimates {stats.estimates}, sent {stats.sent} (not sent: {stats.not_sent or 'none'}); mock accepted {rep.n_accepted}, rejected {rep.n_rejected} "
           f"{rep.rejected or ''}")
     print(f"  RSS growth since the first report: {growth:+.2f} % (limit 5 %)")
     if lat.size:
