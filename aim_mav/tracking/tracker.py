@@ -301,6 +301,7 @@ class Tracker:
                                 f"el_deg, got {config.el_bias_table_deg!r}")
         self._el_bias = None if tab is None else (tab[:, 0].copy(), tab[:, 1].copy())
         self._z_hold: float | None = None
+        self._el_moving_t: float | None = None
         self._leg_speed = 0.0
         self._hold_quiet = 0
         # the acoustic a_z drives the prediction only in vertical flight: in hover a small
@@ -401,8 +402,10 @@ class Tracker:
             if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < vr):
                 self.calib.add_hover(s)
             hint_ratio = ratio if self.calib.calibrated else None
-            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per),
-                                                  self._elevation_moving(per))
+            el_mov = self._elevation_moving(per)
+            if el_mov:
+                self._el_moving_t = t_h
+            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per), el_mov)
         motion = self._motion
 
         # ---- dynamics integrators (used by acquisition and paper mode)
@@ -951,7 +954,10 @@ class Tracker:
                 sv = math.sqrt(max(f.P[3, 3] + f.P[4, 4], 0.0))
                 if self.speed.speed_m_s > 0.2 and recent_los and math.hypot(vxy[0], vxy[1]) > 1.5 * sv:
                     f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.25 * self.speed.speed_m_s)
-            elif motion == "vertical":
+            elif motion == "vertical" and self._el_moving_t is not None and self._t_last - self._el_moving_t < 1.0:
+                # v_xy = 0 only when a LoS DoA shows the climb's pattern (elevation alone
+                # moving): a thrust excess alone is also what a tilted, accelerating
+                # horizontal flight shows
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- height hold (level flight keeps its altitude)
