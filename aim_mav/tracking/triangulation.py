@@ -43,6 +43,11 @@ class Triangulation:
     condition: float
     n_lines: int
 
+    @property
+    def position_m(self) -> np.ndarray:
+        """Alias of ``point_m`` (the name the estimate records use)."""
+        return self.point_m
+
 
 def _solve(o: np.ndarray, d: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     eye = np.eye(3)
