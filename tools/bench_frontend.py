@@ -35,7 +35,7 @@ import frontend_synth as synth  # noqa: E402
 
 from aim_mav.audio import read_wav  # noqa: E402
 from aim_mav.config import load_drone, load_geometry  # noqa: E402
-from aim_mav.frontend import BpfAnalyzer, BpfConfig, FrontEnd, iter_frames  # noqa: E402
+from aim_mav.frontend import BpfAnalyzer, BpfConfig, DoaConfig, FrontEnd, FrontEndConfig, iter_frames  # noqa: E402
 
 DATA = REPO.parent / "shared" / "data"
 
@@ -123,30 +123,43 @@ def families(n_frames: int) -> list[str]:
 
 
 def speed(n_frames: int) -> list[str]:
+    """FrontEnd.process per window, default (echo cancellation on) and with it off, interleaved
+    frame by frame so that both see the same machine load."""
     rng = np.random.default_rng(9)
     g = load_geometry("respeaker_6mic")
     x = synth.render(rng, g.mics_m, synth.direction(40, 30) * 4.0, duration_s=n_frames * 0.05)
-    fe = FrontEnd(g, sample_rate_hz=48000, speed_of_sound_m_s=343.0, drone=load_drone("dji_mini2"), units="pascal")
-    times, cpu = [], []
+    fes = {k: FrontEnd(g, sample_rate_hz=48000, speed_of_sound_m_s=343.0, drone=load_drone("dji_mini2"), units="pascal",
+                       config=FrontEndConfig(doa=DoaConfig(echo_cancel=k)))
+           for k in (DoaConfig().echo_cancel, 0)}
+    times = {k: [] for k in fes}
+    cpu = {k: [] for k in fes}
     for t, fr in iter_frames(x, 48000):
-        t0, c0 = time.perf_counter(), time.thread_time()
-        fe.process(t, fr)
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.thread_time() - c0)
-    dts = [1e3 * np.median(times), 1e3 * np.median(cpu)]
+        for k, fe in fes.items():
+            t0, c0 = time.perf_counter(), time.thread_time()
+            fe.process(t, fr)
+            times[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.thread_time() - c0)
     load = os.getloadavg()[0]
+    fe = fes[DoaConfig().echo_cancel]
     parts = []
-    sp = fe.doa.spectra(x[:, :2400])
-    for fn in (lambda: fe.doa.spectra(x[:, :2400]), lambda: fe.doa.estimate(sp), lambda: fe.bpf.update(x[0, :2400])):
+    frame = x[:, :2400] - x[:, :2400].mean(axis=1, keepdims=True)
+    sp = fe.doa.spectra(frame, dc_free=True)
+    for fn in (lambda: fe.doa.echo(frame), lambda: fe.doa.spectra(frame, dc_free=True), lambda: fe.doa.estimate(sp),
+               lambda: fe.bpf.update(x[0, :2400])):
         tt = []
         for _ in range(100):
             t0 = time.perf_counter()
             fn()
             tt.append(time.perf_counter() - t0)
         parts.append(1e3 * np.median(tt))
-    return [f"4. Speed: FrontEnd.process per 50 ms 6-channel window (one thread), median {dts[0]:.3f} ms wall, "
-            f"{dts[1]:.3f} ms CPU over {len(times)} windows; machine load average {load:.1f} on {os.cpu_count()} cores",
-            f"   parts (wall medians): spectra {parts[0]:.3f} ms, DoA {parts[1]:.3f} ms, BPF {parts[2]:.3f} ms"]
+    out = []
+    for k in fes:
+        label = f"echo cancellation {k} echoes" if k else "echo cancellation off"
+        out.append(f"   {label:<30} median {1e3 * np.median(times[k]):.3f} ms wall, {1e3 * np.median(cpu[k]):.3f} ms CPU")
+    return [f"4. Speed: FrontEnd.process per 50 ms 6-channel window (one thread) over {len(x[0]) // 2400} windows; "
+            f"machine load average {load:.1f} on {os.cpu_count()} cores"] + out + [
+            f"   parts (wall medians): echo cancel {parts[0]:.3f} ms, spectra incl. echo {parts[1]:.3f} ms, "
+            f"DoA {parts[2]:.3f} ms, BPF {parts[3]:.3f} ms"]
 
 
 def main() -> None:

@@ -313,6 +313,7 @@ class EchoCanceller:
         self.w_apply = (2 * np.pi * fa / self.fs).astype(np.float32)  # rad per sample
         self.smooth = int(smooth_bins)
         self.detect_sigma = 4.0
+        self._pm1 = np.array([-1, 0, 1])
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
@@ -339,21 +340,20 @@ class EchoCanceller:
             np.divide(p, np.maximum(env, 1e-30, out=env), out=w_full[:, cols])
             r = sfft.irfft(w_full, self.nf, axis=-1)
             seg = r[:, self.l1:self.l2]
-            k = np.clip(np.argmax(seg, axis=1), 1, seg.shape[1] - 2)
-            y0, y1, y2 = (seg[rows, k - 1].astype(float), seg[rows, k].astype(float), seg[rows, k + 1].astype(float))
-            den = y0 - 2 * y1 + y2
-            delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
-            delta = np.clip(delta, -0.5, 0.5)
+            k = np.minimum(np.maximum(seg.argmax(axis=1), 1), seg.shape[1] - 2)
+            y0, y1, y2 = seg[rows[:, None], k[:, None] + self._pm1].astype(float).T
+            den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
+            delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
             lag = self.l1 + k + delta
-            r0 = r[:, 0].astype(float)
-            rho = np.where(r0 > 0, (y1 - 0.25 * (y0 - y2) * delta) / np.where(r0 > 0, r0, 1.0), 0.0)
-            # detection: without an echo, rho ~ N(0, 1 / n_eff) with n_eff = 2 B (n - lag) / fs
-            # independent samples in the searched band B; its largest value over the searched
-            # lags reaches ~3.5 sigma, so only rho above detect_sigma counts
-            n_eff = self.two_b_over_fs * np.maximum(n - lag, 1.0)
-            rho = np.where(rho * np.sqrt(n_eff) > self.detect_sigma, rho, 0.0)
-            rho = np.clip(rho * n / np.maximum(n - lag, 1.0), 0.0, 0.49)
-            b = np.where(rho > 1e-6, (1 - np.sqrt(1 - 4 * rho**2)) / (2 * np.maximum(rho, 1e-6)), 0.0)
+            # rho: the peak over the zero-lag value. Detection: without an echo, rho ~ N(0,
+            # 1 / n_eff) with n_eff = 2 B (n - lag) / fs independent samples in the searched
+            # band B; its largest value over the searched lags reaches ~3.5 sigma, so only
+            # rho above detect_sigma counts
+            overlap = np.maximum(n - lag, 1.0)
+            rho = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(r[:, 0].astype(float), 1e-30)
+            rho = rho * (rho * np.sqrt(self.two_b_over_fs * overlap) > self.detect_sigma)
+            rho = np.minimum(rho * (n / overlap), 0.49)
+            b = (1 - np.sqrt(1 - 4 * rho * rho)) / (2 * np.maximum(rho, 1e-6))
             if info is not None:
                 info.append((lag, b))
             live = np.nonzero(b > 0)[0]
