@@ -35,6 +35,26 @@ is triangulation; with one array in a climb it is eq. 6 in vector form, profiled
 range); after ``acquire_timeout_s`` of sound without either, a prior (``prior_height_m``
 above the array plane along the bearing, large covariance: the summary says so).
 
+Real renders (simulator audio through the real front end) differ from the synthetic
+observations in four ways the default mode now handles, each measured on tuning renders
+(seed 0, /work/tune) against truth:
+
+* the ceiling reflection biases the elevation UP near the array plane (+2.5..3 deg at
+  measured 9-15 deg): subtracted per ``el_bias_table_deg`` in :meth:`Tracker._doa_unit`;
+* forward flight shows ONE BPF family (the split is ~1.5 % at 1 m/s): a moving azimuth
+  means horizontal, an elevation moving alone (against its own scatter) vertical
+  (:mod:`~aim_mav.tracking.motion`, azimuth rule);
+* a single array's range collapses toward the array in level flight (slow drone at short
+  range explains a bearing drift most cheaply): the height is held outside vertical
+  flight (``height_hold_sigma_m``) and the acoustic a_z drives the prediction only in
+  vertical flight;
+* behind an obstacle the DoA is a reflection's or a diffraction's (elevation +40 deg via
+  the ceiling, or none at all): an elevation far off the filter's, or above
+  ``max_height_m``, gives an azimuth-only update and, when persistent, makes the array NLoS
+  (:meth:`Tracker.los_by_array`); with a route aid, the segment is chosen from the bearings
+  and the progress along it (not from the short-biased estimate), and deaf stretches coast
+  along the segment at the last leg's speed.
+
 Honest limits: with one planar array range is the weak direction. It comes from the
 vertical dynamics, the level, the elevation (poor near the array plane) and the aids; a
 level flight far from a single array without a take-off point or altitude aid is tracked
@@ -153,6 +173,7 @@ class TrackerConfig:
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
+    los_doa_memory_s: float = 0.5          # no usable DoA this long: the array reads NLoS
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
     reflect_az_sigma_rad: float = 0.035    # azimuth-only update of such a window
@@ -216,7 +237,7 @@ class TrackerSummary:
 
 
 class _ArrayState:
-    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run")
+    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -226,6 +247,7 @@ class _ArrayState:
         self.n_los = 0
         self.rejects = 0
         self.el_off_run = 0
+        self.last_doa_t = -math.inf
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
@@ -359,6 +381,7 @@ class Tracker:
                 q = ob.doa.quality if ob.doa is not None else 0.0
                 st.hist.push(t_h, u, q, ob.doa.sharpness if ob.doa else float("nan"), ob.level_db)
                 st.n_seen += 1
+                st.last_doa_t = t_h
             w_n = self.cfg.nlos.paper_window_s if self.mode == "paper" else self.cfg.nlos.window_s
             stats_n = st.hist.stats(w_n, t_h, self.cfg.bearing_sigma_rad)
             nlos = st.nlos.update(stats_n) if u is not None else st.nlos.nlos
@@ -457,8 +480,13 @@ class Tracker:
         return est
 
     def los_by_array(self) -> dict[str, bool]:
-        """The LoS decision per array id after the last update (False: NLoS, or no DoA yet)."""
-        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5) for aid, st in self.arrays.items()}
+        """The LoS decision per array id after the last update: False when the array is NLoS
+        (detector, or its elevation keeps disagreeing with the direct path's), or gave no
+        usable DoA for ``los_doa_memory_s`` (a blocked array often hears no direction at all)."""
+        t = self._t_last if self._t_last is not None else -math.inf
+        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5
+                          and t - st.last_doa_t <= self.cfg.los_doa_memory_s)
+                for aid, st in self.arrays.items()}
 
     def summary(self) -> TrackerSummary:
         notes = list(self._notes)
