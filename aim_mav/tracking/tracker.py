@@ -323,6 +323,7 @@ class Tracker:
                                 f"el_deg, got {config.el_bias_table_deg!r}")
         self._el_bias = None if tab is None else (tab[:, 0].copy(), tab[:, 1].copy())
         self._z_hold: float | None = None
+        self._route_normals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
         self._hold_quiet = 0
@@ -1096,6 +1097,18 @@ class Tracker:
         if self._z_hold is not None:
             f.altitude(self._z_hold, cfg.height_hold_sigma_m)
 
+    def _segment_normal(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`_route_normal` of the current segment alone, its normals cached."""
+        seg = self._route_seg
+        cached = self._route_normals.get(seg)
+        if cached is None:
+            n1, n2, _, _ = _route_normal(self._route, self._route[seg], seg, span=1)
+            cached = self._route_normals[seg] = (n1, n2)
+        a, b = self._route[seg], self._route[seg + 1]
+        ab = b - a
+        s = min(max(float((p - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0), 1.0)
+        return cached[0], cached[1], a + s * ab
+
     def _route_segment_from_bearings(self, per, f_pos: np.ndarray) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).
 
@@ -1183,7 +1196,7 @@ class Tracker:
                     h = np.zeros((2, f.n))
                     h[0, 3], h[1, 4] = 1.0, 1.0
                     f.update_linear(self._leg_speed * d[:2] / n, h, np.eye(2) * cfg.route_speed_sigma_m_s**2)
-            n1, n2, foot, _ = _route_normal(self._route, f.position, self._route_seg, span=1)
+            n1, n2, foot = self._segment_normal(f.position)
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
             f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
