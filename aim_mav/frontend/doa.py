@@ -318,7 +318,7 @@ class EchoCanceller:
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
     def __call__(self, x: np.ndarray, *, info: list | None = None) -> np.ndarray:
-        """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input), float32.
+        """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input; float32, or ``x`` itself when no echo is found).
 
         ``info``, if given, receives ``(lag_samples, b)`` per microphone for each echo.
         """
@@ -333,6 +333,7 @@ class EchoCanceller:
         w_full = self._w
         cols = slice(self.apply.start + ss.start, self.apply.start + ss.stop)
         rows = np.arange(n_mics)
+        applied = False
         for _ in range(self.n_echo):
             xs = xa[:, ss]
             p = xs.real * xs.real + xs.imag * xs.imag
@@ -366,6 +367,9 @@ class EchoCanceller:
             fac.real = 1.0 - bb * np.cos(ph)
             fac.imag = bb * np.sin(ph)
             xa[live] *= fac
+            applied = True
+        if not applied:  # no echo found: the input as it is
+            return x
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
 
 
