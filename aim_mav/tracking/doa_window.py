@@ -148,7 +148,9 @@ class DoaHistory:
         a_c = daz - float(daz.sum()) / nk
         sl_az = float(tc @ a_c) / stt if stt > 0 else 0.0
         r_az = a_c - tc * sl_az
-        n_az = max(math.sqrt(float(r_az @ r_az) / dof), sigma_xy / max(cos_m, 0.1))
+        # against the window's own scatter (the real azimuth is ~3-5x quieter than sigma_xy on
+        # renders), floored at 0.15 sigma_xy
+        n_az = max(math.sqrt(float(r_az @ r_az) / dof), 0.15 * sigma_xy / max(cos_m, 0.1))
         se_az = n_az / math.sqrt(stt) if stt > 0 else float("inf")
         return DoaWindowStats(
             n=int(nk),
