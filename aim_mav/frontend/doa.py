@@ -37,12 +37,15 @@ higher harmonics and the rotor broadband sharpen the direction, and a reflection
 misleads a few pairs' peaks does not move the joint maximum much.
 
 Echo cancellation (on by default, :class:`EchoCanceller`): before the spectra, the two
-strongest discrete echoes 2-16 ms after the direct sound (a ceiling above a low drone, a
+strongest discrete echoes 2-12 ms after the direct sound (a ceiling above a low drone, a
 near wall) are removed from each microphone by a one-tap delayed linear prediction.
 A ceiling image lifts a low drone's elevation (the ``b^2`` image term of GCC-PHAT pulls
 the SRP maximum toward it): on the 18 m hall render (tools/doa_bias.py) the signed median
-elevation error at true elevation < 8 deg drops from +2.5 to +1.5 deg, 8-12 deg from +1.8
-to +1.1, 12-20 deg from +1.2 to +0.7, at ~0.4 ms per window.
+elevation error at true elevation < 8 deg drops from +2.5 to +1.4 deg, 8-12 deg from +1.8
+to +1.2, 12-20 deg from +1.2 to +0.7, at ~0.4 ms per window. The searched delays end at
+12 ms (a 5 m ceiling over a drone more than ~5 m away; nearer, the drone is high in the
+array's view, where the image biases little: +0.3 deg at 20-40 deg, with or without);
+16 ms measured no better and costs more.
 
 Quality: ``sharpness`` is the normalised steered response at the answer (1: every pair
 and bin in phase; ~0 for unrelated noise), ``residual_s`` the rms distance from each
@@ -110,7 +113,7 @@ class DoaConfig:
     fft_oversample: int = 1
     bin_stride: int = 2
     echo_cancel: int = 2
-    echo_lag_s: tuple[float, float] = (0.002, 0.016)
+    echo_lag_s: tuple[float, float] = (0.002, 0.012)
     echo_smooth_bins: int = 31
 
 
@@ -252,7 +255,7 @@ class EchoCanceller:
     """Removes the strongest discrete echoes of each microphone (ceiling, near walls).
 
     Why: a first-order image source (the ceiling above a low drone, amplitude b ~ 0.3) is
-    the same rotor noise ``T`` = 2-16 ms later from a much higher elevation. Its own
+    the same rotor noise ``T`` = 2-12 ms later from a much higher elevation. Its own
     cross-spectra (the ``b^2`` term of GCC-PHAT, at small lags where the direct TDoAs are)
     pull the steered-response maximum toward it; at low elevation a shift of |v| by 0.003
     is already 1.5 deg (``d el = -d|v| / sin(el)``). The direct x echo cross-terms sit at
@@ -287,7 +290,7 @@ class EchoCanceller:
         sample_rate_hz: float,
         n_samples: int,
         n_echo: int = 2,
-        lag_s: tuple[float, float] = (0.002, 0.016),
+        lag_s: tuple[float, float] = (0.002, 0.012),
         search_hz: tuple[float, float] = (1000.0, 12000.0),
         apply_hz: tuple[float, float] = (400.0, 12000.0),
         smooth_bins: int = 31,
