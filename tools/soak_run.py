@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                     st = runner.stats
                     rss = rss_mb()
                     rows.append((time.monotonic() - t0, rss))
-                    lat = np.asarray(st.latencies_s[-2000:]) * 1e3
+                    lat = np.asarray(list(st.latencies_s)[-2000:]) * 1e3
                     print(f"{time.monotonic() - t0:7.0f} s  windows {st.windows:7d}  sent {st.sent:7d}  "
                           f"gaps {dict(st.gaps) or 0}  RSS {rss:7.1f} MB  latency median "
                           f"{np.median(lat) if lat.size else float('nan'):.2f} ms", flush=True)

@@ -29,6 +29,7 @@ import math
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -41,11 +42,13 @@ from aim_mav.records import Estimate, Observation
 __all__ = ["RunStats", "LiveRunner", "latency_histogram"]
 
 IDENTIFY_S = 3.0   # audio buffered to identify the drone when the site names none
+KEEP_SAMPLES = 72_000   # latency / processing samples kept (1 h at 20 Hz): memory stays flat on long runs
 
 
 @dataclass
 class RunStats:
-    """What a live run did; latencies and processing times in seconds, per estimate / window."""
+    """What a live run did; latencies and processing times in seconds, per estimate / window
+    (the newest ``KEEP_SAMPLES`` of each, so that a run of days keeps constant memory)."""
 
     windows: int = 0
     updates: int = 0
@@ -53,8 +56,8 @@ class RunStats:
     sent: int = 0
     not_sent: dict[str, int] = field(default_factory=dict)
     gaps: dict[str, int] = field(default_factory=dict)
-    latencies_s: list[float] = field(default_factory=list)
-    processing_s: list[float] = field(default_factory=list)
+    latencies_s: deque[float] = field(default_factory=lambda: deque(maxlen=KEEP_SAMPLES))
+    processing_s: deque[float] = field(default_factory=lambda: deque(maxlen=KEEP_SAMPLES))
     wall_s: float = 0.0
     audio_s: float = 0.0
     drone: str = ""
@@ -278,7 +281,8 @@ class LiveRunner:
 
     def _status_line(self, bridge, capture, t_s: float) -> str:
         st = self.stats
-        lat = np.median(st.latencies_s[-40:]) * 1e3 if st.latencies_s else float("nan")
+        recent = [st.latencies_s[-i] for i in range(1, min(40, len(st.latencies_s)) + 1)]
+        lat = np.median(recent) * 1e3 if recent else float("nan")
         overflows = sum(s.input_overflows + s.ring_overruns for s in capture.stats())
         tracks = bridge.status()
         state = "tracking" if st.sent else ("waiting" if st.estimates == 0 else "holding")
