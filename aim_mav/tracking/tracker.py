@@ -173,6 +173,7 @@ class TrackerConfig:
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
+    coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route: weak v_xy = 0
     los_doa_memory_s: float = 0.5          # no usable DoA this long: the array reads NLoS
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
@@ -969,6 +970,10 @@ class Tracker:
         any_los = any(u is not None and not nlos for st, ob, u, sm, nlos in per)
         if heard and not any_los:
             f.zero_velocity((2,), cfg.level_sigma_m_s)
+            if self._route is None:
+                # no route to follow: a weak pull of v_xy to 0, so that a coasting track
+                # cannot run away at a stale velocity
+                f.zero_velocity((0, 1), cfg.coast_damp_sigma_m_s)
         elif heard:
             still_raw = self.classifier.raw in ("hover", "yaw")
             if motion in ("hover", "yaw") and still_raw and abs(a_in) < cfg.zupt_max_accel_m_s2:
@@ -1053,6 +1058,9 @@ class Tracker:
             st.el_off_run += 1 if count_run else 0
             if count_run and st.el_off_run % self.cfg.el_off_inflate == 0:
                 f.ekf.P[:6, :6] *= self.cfg.inflate_factor
+                # ... and the held height may be what is wrong (a climb flown as a level leg)
+                self._z_hold = None
+                self._hold_quiet = 0
             return True
         st.el_off_run = 0
         # an indoor drone flies below the ceiling: an elevation that puts it higher than
