@@ -147,7 +147,11 @@ class AimFilter:
     def mahalanobis2(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray, hx: np.ndarray | None = None) -> float:
         y = z - (hx if hx is not None else h @ self.ekf.x)
         s = h @ self.ekf.P @ h.T + rr
-        return float((y.T @ np.linalg.solve(s, y))[0, 0])
+        try:
+            d2 = float((y.T @ np.linalg.solve(s, y))[0, 0])
+        except np.linalg.LinAlgError:
+            return math.inf
+        return d2 if math.isfinite(d2) else math.inf
 
     def update_bearing(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
         self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)

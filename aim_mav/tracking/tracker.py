@@ -918,7 +918,7 @@ class Tracker:
                     if st.rejects % cfg.inflate_after_rejects == 0:
                         # a LoS array keeps disagreeing: the filter is overconfident, not the
                         # array (an outlier does not last this long): widen P and listen again
-                        f.ekf.P[:6, :6] *= cfg.inflate_factor
+                        _inflate(f, cfg.inflate_factor)
                 continue
             if count:
                 st.rejects = 0
@@ -1057,7 +1057,7 @@ class Tracker:
             # widen P so the elevation can pull it back
             st.el_off_run += 1 if count_run else 0
             if count_run and st.el_off_run % self.cfg.el_off_inflate == 0:
-                f.ekf.P[:6, :6] *= self.cfg.inflate_factor
+                _inflate(f, self.cfg.inflate_factor)
                 # ... and the held height may be what is wrong (a climb flown as a level leg)
                 self._z_hold = None
                 self._hold_quiet = 0
@@ -1275,6 +1275,20 @@ class Tracker:
             status=status,
             reset_counter=self._resets,
         )
+
+
+def _inflate(f: AimFilter, factor: float, *, max_pos_m: float = 30.0, max_vel_m_s: float = 6.0) -> None:
+    """Widen P[:6, :6] by ``factor``, each diagonal capped (position ``max_pos_m``, velocity
+    ``max_vel_m_s`` sigma): repeated inflation must never overflow the covariance."""
+    p = f.ekf.P
+    p[:6, :6] *= factor
+    cap = np.r_[np.full(3, max_pos_m**2), np.full(3, max_vel_m_s**2)]
+    d = np.diag(p)[:6]
+    over = d > cap
+    if over.any():
+        s = np.ones(f.n)
+        s[:6][over] = np.sqrt(cap[over] / d[over])
+        p *= np.outer(s, s)
 
 
 def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0, *, span: int = 2
