@@ -39,11 +39,5 @@ def test_config_error_is_one_line_exit_2(tmp_path, capsys) -> None:
 @pytest.mark.parametrize("verb", sorted(VERBS))
 def test_every_registered_verb_module_exists(verb) -> None:
     """Each verb's module imports and has the two functions the CLI calls."""
-    module_name = VERBS[verb][0]
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as err:
-        if err.name == module_name:
-            pytest.xfail(f"verb '{verb}' not built yet ({module_name})")
-        raise
+    module = importlib.import_module(VERBS[verb][0])
     assert callable(module.add_arguments) and callable(module.run)
