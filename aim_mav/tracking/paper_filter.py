@@ -66,7 +66,15 @@ class PaperFilter:
     """Algorithm 1 (see the module docstring)."""
 
     def __init__(self, p0: np.ndarray, cov0: np.ndarray, t_s: float, drone: DroneProfile, cfg, *,
-                 tau_s: float = 0.5, max_hypotheses: int = 8) -> None:
+                 tau_s: float = 0.5, max_hypotheses: int = 8, poses: list[ArrayPose] | None = None,
+                 h_min_m: float = 0.10) -> None:
+        # the arrays hear only their open side: the state is kept at least ``h_min_m`` in
+        # front of every array's plane (a drone taking off from the floor starts at or
+        # just below the floor arrays' plane, where eq. 5/6 and S = c + R h q are undefined)
+        self.poses = list(poses or [])
+        self.h_min_m = float(h_min_m)
+        self.eq_rel_sigma = 0.6   # floor of one window's eq. 5/6 sigma, relative to h
+        self.eq_gate = 3.0         # eq. 5/6 gate against the cached height, in sigmas
         self.hyps = [_Hyp(_kf(p0, cov0), None)]
         self.best = 0
         self.t_s = float(t_s)
@@ -127,12 +135,19 @@ class PaperFilter:
         sp = speed_m_s if motion == "horizontal" else 0.0
         self.s_dyn += sp * dt
         q = {"hover": 0.02, "yaw": 0.02, "vertical": 0.1, "horizontal": 0.5}[motion] * max(dt, 1e-3)
+        # the paper's drone moves along one axis at a time (Table 1): outside a vertical
+        # flight the height is held, so its process noise stays that of a hover (otherwise a
+        # biased acoustic speed slides the state down the DoA ray and the height drains away)
+        qm = np.eye(3) * q
+        if motion != "vertical":
+            qm[2, 2] = 0.02 * max(dt, 1e-3)
         for h in self.hyps:
             u = np.zeros((3, 1))
             if motion == "horizontal" and h.heading_rad is not None:
                 u[:2, 0] = sp * dt * np.array([math.cos(h.heading_rad), math.sin(h.heading_rad)])
             u[2, 0] = self.vz * dt
-            h.kf.predict(u=u, Q=np.eye(3) * q)
+            h.kf.predict(u=u, Q=qm)
+        self._clamp_open_side()
         hd = self.hyps[self.best].heading_rad
         self._velocity = np.array([sp * math.cos(hd) if hd is not None else 0.0,
                                    sp * math.sin(hd) if hd is not None else 0.0, self.vz])
@@ -157,6 +172,7 @@ class PaperFilter:
                 else:
                     h.kf.x = z.reshape(3, 1).copy()
                     h.kf.P = np.asarray(rr, dtype=float).copy()
+            self._clamp_open_side()
         # --- heading from the LoS track in horizontal flight: the direction from where this
         # LoS stretch of the leg began to here
         if motion == "horizontal" and meas is not None:
@@ -197,6 +213,35 @@ class PaperFilter:
                     he = height_horizontal(u1, u, dist, sigma_xy=sxy, distance_var_m2=(0.2 * dist) ** 2 + 0.01)
                     if he.valid:
                         h_est = (he.h_m, he.var_m2)
+            if motion == "vertical":
+                # a vertical flight keeps the horizontal position: the height follows from the
+                # elevation at the held in-plane range, h = r_plane / |q_xy| (this does not
+                # depend on the sign or scale of the acoustic climb estimate, which on real
+                # renders is unreliable); eq. 6 joins it only where it agrees
+                d = p_now - pose.centre_m
+                r_plane = float(np.linalg.norm(d - (pose.normal_site @ d) * pose.normal_site))
+                qn = float(np.linalg.norm(qv[:2]))
+                if qn > 1e-6 and r_plane > 0.05:
+                    ip = np.eye(3) - np.outer(pose.normal_site, pose.normal_site)
+                    var_r = float(np.trace(ip @ self.P @ ip)) / 2.0
+                    h_geo = (r_plane / qn, var_r / qn**2 + (r_plane / qn) ** 2 * (sxy / max(qn, 1e-3)) ** 2 + 1e-3)
+                    if h_est is not None and np.isfinite(h_est[1]) and \
+                            (h_est[0] - h_geo[0]) ** 2 <= 9.0 * (h_est[1] + h_geo[1]):
+                        w1, w2 = 1.0 / h_est[1], 1.0 / h_geo[1]
+                        h_est = ((w1 * h_est[0] + w2 * h_geo[0]) / (w1 + w2), 1.0 / (w1 + w2))
+                    else:
+                        h_est = h_geo
+                    var_state = max(var_state, 0.25)   # the height changes: the cache is stale
+            elif h_est is not None and np.isfinite(h_est[1]):
+                # one window's eq. 5/6 is noisy (the acoustic speed / climb is biased): floor
+                # its variance and gate it against the cached height, so one bad window
+                # cannot drag the height to the array plane (a fixed point: a low height
+                # gives a coordinate near the array, which keeps the height low)
+                var_e = max(h_est[1], (self.eq_rel_sigma * h_est[0]) ** 2)
+                if (h_est[0] - h_state) ** 2 > self.eq_gate**2 * (var_e + var_state):
+                    h_est = None
+                else:
+                    h_est = (h_est[0], var_e)
             if h_est is None or not np.isfinite(h_est[1]):
                 h, var_h = h_state, max(var_state, 0.01)
             else:
@@ -204,8 +249,12 @@ class PaperFilter:
                 w1, w2 = 1.0 / max(h_est[1], 1e-4), 1.0 / max(var_state, 1e-4)
                 h = (w1 * h_est[0] + w2 * h_state) / (w1 + w2)
                 var_h = max(1.0 / (w1 + w2), var_state * 0.5, 1e-3)
-            if not (np.isfinite(h) and h > 0.05):
-                continue
+            if not np.isfinite(h):
+                h, var_h = h_state, max(var_state, 0.01)
+            # clamp the height to the array's open side instead of dropping the array: a
+            # height at or below the plane (take-off on the floor, a wrong-signed climb) must
+            # not lock the filter out of its coordinates
+            h = max(h, self.h_min_m)
             s = pose.centre_m + pose.rotation @ (h * qv)
             q_site = pose.rotation @ qv
             # S = c + R h q(u): DoA noise enters through q_xy (cov sigma_xy^2 J J^T, height.py),
@@ -220,6 +269,15 @@ class PaperFilter:
             return None
         cov = np.linalg.inv(info)
         return cov @ vec, cov
+
+    def _clamp_open_side(self) -> None:
+        """Project every hypothesis onto the open side of every array (n . (x - c) >= h_min)."""
+        for pose in self.poses:
+            n = pose.normal_site
+            for h in self.hyps:
+                d = float(n @ (h.kf.x[:, 0] - pose.centre_m))
+                if d < self.h_min_m:
+                    h.kf.x[:, 0] += (self.h_min_m - d) * n
 
     def _past(self, aid: str, t_target: float):
         hist = self._hist.get(aid)

@@ -753,7 +753,8 @@ class Tracker:
         if self.mode == "paper":
             from aim_mav.tracking.paper_filter import PaperFilter
 
-            self._paper = PaperFilter(p, cov, t_e, self.drone, self.cfg)
+            self._paper = PaperFilter(p, cov, t_e, self.drone, self.cfg,
+                                      poses=[st.pose for st in self.arrays.values()])
         else:
             self._filter = AimFilter(x0, p0, t_e, n_level=self._n_level)
         self._lost = False
