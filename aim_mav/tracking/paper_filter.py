@@ -134,13 +134,13 @@ class PaperFilter:
         self.z_dyn += self.vz * dt
         sp = speed_m_s if motion == "horizontal" else 0.0
         self.s_dyn += sp * dt
-        q = {"hover": 0.02, "yaw": 0.02, "vertical": 0.1, "horizontal": 0.5}[motion] * max(dt, 1e-3)
+        q = {"hover": 0.02, "yaw": 0.02, "vertical": 0.1, "horizontal": 1.5}[motion] * max(dt, 1e-3)
         # the paper's drone moves along one axis at a time (Table 1): outside a vertical
         # flight the height is held, so its process noise stays that of a hover (otherwise a
         # biased acoustic speed slides the state down the DoA ray and the height drains away)
         qm = np.eye(3) * q
         if motion != "vertical":
-            qm[2, 2] = 0.02 * max(dt, 1e-3)
+            qm[2, 2] = 0.002 * max(dt, 1e-3)
         for h in self.hyps:
             u = np.zeros((3, 1))
             if motion == "horizontal" and h.heading_rad is not None:
