@@ -139,13 +139,16 @@ class PaperFilter:
         # flight the height is held, so its process noise stays that of a hover (otherwise a
         # biased acoustic speed slides the state down the DoA ray and the height drains away)
         qm = np.eye(3) * q
+        los_up = motion == "vertical" and any(u_[2] >= 0.02 for _p, u_, _s in los)
         if motion != "vertical":
             qm[2, 2] = 0.002 * max(dt, 1e-3)
         for h in self.hyps:
             u = np.zeros((3, 1))
             if motion == "horizontal" and h.heading_rad is not None:
                 u[:2, 0] = sp * dt * np.array([math.cos(h.heading_rad), math.sin(h.heading_rad)])
-            u[2, 0] = self.vz * dt
+            # in LoS the climb comes from the elevation (see _coordinates): the acoustic climb
+            # estimate, whose sign is unreliable on real renders, only dead-reckons blind
+            u[2, 0] = 0.0 if los_up else self.vz * dt
             h.kf.predict(u=u, Q=qm)
         self._clamp_open_side()
         hd = self.hyps[self.best].heading_rad

@@ -73,3 +73,37 @@ def test_algorithm1_yaw_hypotheses_cached_in_nlos_and_resolved_in_los():
     assert len(pf.hyps) == 1
     assert np.linalg.norm(pf.position - truth) < 0.5
     assert swapped == (before[1] < 0)             # the output jumped iff the wrong one was reported
+
+
+def test_algorithm1_no_lockout_below_the_array_plane():
+    """Take-off from the floor (z = 0) beside a floor array (z = 0.05), with a wrong-signed
+    acoustic climb (a_z < 0 while the drone climbs to 1.5 m): the state must stay on the
+    array's open side, coordinates must keep coming, and the height must follow the DoA."""
+    drone = load_drone("dji_mini2")
+    arr = ArrayPose(placement("a1", (9.0, 0.8, 0.05)))
+    start = np.array([4.0, 4.0, 0.0])
+    pf = PaperFilter(start, np.eye(3) * 0.01, 0.0, drone, TrackerConfig(), poses=[arr])
+    t, dt = 0.0, 0.05
+    sxy = 0.01
+
+    def unit(p):
+        u = arr.to_array(p - arr.centre_m)
+        return u / np.linalg.norm(u)
+
+    def step(motion, p, a_z=0.0):
+        nonlocal t
+        t += dt
+        u = unit(p)
+        los = [(arr, u, sxy)] if u[2] > 0.0 else []
+        pf.step(t, motion=motion, heard=True, a_z_m_s2=a_z, speed_m_s=0.0, accel_m_s2=0.0,
+                yaw_abs_rad=0.0, los=los, t_h=t, c_m_s=343.0)
+        return float(arr.normal_site @ (pf.position - arr.centre_m))
+
+    heights = [step("hover", start) for _ in range(20)]
+    for k in range(60):                           # 3 s climb to 1.5 m, climb estimate wrong-signed
+        heights.append(step("vertical", start + np.array([0.0, 0.0, 1.5 * (k + 1) / 60]), a_z=-1.0))
+    top = start + np.array([0.0, 0.0, 1.5])
+    heights += [step("hover", top) for _ in range(40)]
+    assert min(heights) >= pf.h_min_m - 1e-9      # never behind (or on) the array plane
+    err = np.abs(pf.position - top)
+    assert err[2] < 0.2 and np.hypot(err[0], err[1]) < 0.5, pf.position   # measured 0.09 m, 0.35 m
