@@ -74,6 +74,7 @@ class PaperFilter:
         self.poses = list(poses or [])
         self.h_min_m = float(h_min_m)
         self.eq_rel_sigma = 0.6   # floor of one window's eq. 5/6 sigma, relative to h
+        self.h_cached_min_m = 0.3  # below this cached height only eq. 5/6 or the elevation place the drone
         self.eq_gate = 3.0         # eq. 5/6 gate against the cached height, in sigmas
         self.hyps = [_Hyp(_kf(p0, cov0), None)]
         self.best = 0
@@ -245,6 +246,11 @@ class PaperFilter:
                     h_est = None
                 else:
                     h_est = (h_est[0], var_e)
+            if (h_est is None or not np.isfinite(h_est[1])) and h_state < self.h_cached_min_m:
+                # on the floor beside a floor array the cached height is the clamp, not a
+                # measurement: S = c + h q at a grazing elevation would place the drone
+                # anywhere along the ray (a reflection at the take-off put it on the array)
+                continue
             if h_est is None or not np.isfinite(h_est[1]):
                 h, var_h = h_state, max(var_state, 0.01)
             else:
