@@ -15,7 +15,7 @@ import numpy as np
 from aim_mav.formats import Truth
 from aim_mav.records import MOTIONS
 
-__all__ = ["ErrorStats", "position_errors_m", "error_stats", "motion_accuracy", "detection_scores"]
+__all__ = ["ErrorStats", "position_errors_m", "estimate_errors_m", "error_stats", "motion_accuracy", "detection_scores"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,14 @@ def position_errors_m(t_s: np.ndarray, position_m: np.ndarray, truth: Truth) -> 
     if t.size == 0:
         return np.zeros(0)
     return np.linalg.norm(np.asarray(position_m, dtype=float) - truth.position_at(t), axis=1)
+
+
+def estimate_errors_m(estimates, truth: Truth) -> np.ndarray:
+    """3-D error of each :class:`~aim_mav.records.Estimate` against truth at its (emission) time."""
+    if not estimates:
+        return np.zeros(0)
+    t = np.array([e.t_s for e in estimates])
+    return position_errors_m(t, np.array([e.position_m for e in estimates]), truth)
 
 
 def error_stats(errors_m: np.ndarray) -> ErrorStats:

@@ -24,7 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from aim_mav.eval.metrics import ErrorStats, detection_scores, error_stats, motion_accuracy, position_errors_m
+from aim_mav.eval.metrics import (
+    ErrorStats,
+    detection_scores,
+    error_stats,
+    estimate_errors_m,
+    motion_accuracy,
+    position_errors_m,
+)
 
 __all__ = [
     "Experiment",
@@ -161,31 +168,22 @@ def _ablation_config(kind: str):
 
 
 def _track(rec, drone, mode: str, config=None):
-    """(estimates, observations, tracker) for one recording; config None = defaults."""
-    from aim_mav.frontend import observe
-    from aim_mav.tracking import Tracker, TrackerConfig, aids_from_manifest
+    """(estimates, observations, LoS per array after each estimate, tracker) for one recording."""
+    from aim_mav.runtime.pipeline import iter_track
 
-    m = rec.manifest
-    tracker = Tracker([a.placement for a in m.arrays], drone, speed_of_sound_m_s=m.speed_of_sound_m_s, mode=mode,
-                      aids=aids_from_manifest(m), config=config or TrackerConfig())
-    ests, obs, los = [], [], []
-    for t_s, o in observe(rec, drone=drone):
-        obs.append((t_s, o))
-        e = tracker.update(t_s, o)
-        if e is not None:
-            ests.append(e)
-            los.append(tracker.los_by_array() if hasattr(tracker, "los_by_array") else None)
-    return ests, obs, los, tracker
+    obs: list = []
+    trackers: list = []
+    ests, los = [], []
+    for e in iter_track(rec, drone, mode=mode, config=config, sink=obs, tracker_out=trackers):  # type: ignore[arg-type]
+        ests.append(e)
+        los.append(trackers[0].los_by_array())
+    return ests, obs, los, trackers[0]
 
 
 def _errors(ests, truth, region: str | None) -> np.ndarray:
-    if not ests:
-        return np.zeros(0)
-    t = np.array([e.t_s for e in ests])
-    p = np.array([e.position_m for e in ests])
-    err = position_errors_m(t, p, truth)
-    if region is not None:
-        err = err[REGIONS[region](truth.position_at(t))]
+    err = estimate_errors_m(ests, truth)
+    if region is not None and err.size:
+        err = err[REGIONS[region](truth.position_at(np.array([e.t_s for e in ests])))]
     return err
 
 
@@ -242,7 +240,7 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
             los_true = {a.id: los_truth(site, tt, pos, a.id) for a in rec.manifest.arrays}
             any_los = np.any(np.stack(list(los_true.values())), axis=0)
             extra["motion"] = motion_accuracy([e.motion for e in aim.estimates], truth.motion_at(tt), any_los)
-            if aim.los_by_array and aim.los_by_array[0] is not None:
+            if aim.los_by_array:
                 ids = list(los_true)
                 pred = np.array([[not d[a] for a in ids] for d in aim.los_by_array]).ravel()
                 true_nlos = np.stack([~los_true[a] for a in ids], axis=1).ravel()

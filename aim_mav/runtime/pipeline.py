@@ -67,12 +67,17 @@ def iter_track(
     *,
     mode: Mode = "aim",
     use_aids: bool = True,
+    config=None,                      # aim_mav.tracking.TrackerConfig; None: the defaults
     sink: list[tuple[float, list[Observation]]] | None = None,
     tracker_out: list | None = None,
 ) -> Iterator[Estimate]:
-    """Estimates as the windows of the recording are processed, one per update."""
+    """Estimates as the windows of the recording are processed, one per update.
+
+    ``sink`` collects every window's observations; ``tracker_out`` receives the tracker
+    (for its summary and per-array LoS state while iterating).
+    """
     from aim_mav.frontend import observe
-    from aim_mav.tracking import Aids, Tracker, aids_from_manifest
+    from aim_mav.tracking import Aids, Tracker, TrackerConfig, aids_from_manifest
 
     m = recording.manifest
     tracker = Tracker(
@@ -81,6 +86,7 @@ def iter_track(
         speed_of_sound_m_s=m.speed_of_sound_m_s,
         mode=mode,
         aids=aids_from_manifest(m) if use_aids else Aids(),
+        config=config or TrackerConfig(),
     )
     if tracker_out is not None:
         tracker_out.append(tracker)
@@ -116,10 +122,6 @@ def track_recording(
 
 def truth_errors_m(result: TrackResult, truth) -> np.ndarray:
     """3-D error of every estimate against truth at its (emission) time."""
-    from aim_mav.eval.metrics import position_errors_m
+    from aim_mav.eval.metrics import estimate_errors_m
 
-    if not result.estimates:
-        return np.zeros(0)
-    t = np.array([e.t_s for e in result.estimates])
-    p = np.array([e.position_m for e in result.estimates])
-    return position_errors_m(t, p, truth)
+    return estimate_errors_m(result.estimates, truth)
