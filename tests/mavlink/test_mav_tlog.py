@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 from collections import Counter
 
 import pytest
@@ -81,9 +82,10 @@ def test_bridge_tlog_has_both_directions_in_order_and_mavlogdump_opens_it(tmp_pa
 
 
 def test_mavlogdump_script_opens_the_tlog(tmp_path, origin, estimates):
-    script = shutil.which("mavlogdump.py")
+    # pymavlink installs its scripts beside the interpreter (a venv's bin/), which need not be on PATH
+    script = shutil.which("mavlogdump.py", path=str(Path(sys.executable).parent)) or shutil.which("mavlogdump.py")
     if script is None:
-        pytest.skip("mavlogdump.py not on PATH (pip install pymavlink installs it)")
+        pytest.fail("mavlogdump.py is neither beside the interpreter nor on PATH: pymavlink installs it")
     path = tmp_path / "f.tlog"
     with MockAutopilot("udpin:127.0.0.1:0", flavor="px4") as ap:
         with Bridge([ap.connect_url], flavor="px4", origin=origin, clock=SimulatedClock(), tlog=path) as br:
