@@ -272,7 +272,11 @@ class EchoCanceller:
     The inverse-echo filter ``y(t) = x(t) - b x(t - T)`` (applied as
     ``Y = X (1 - b exp(-j w T))`` on a grid padded by the largest lag, so the shift is
     linear, not circular) leaves ``-b^2 s(t - 2T)``: the echo's power drops from ``b^2`` to
-    ``b^4``. Repeated ``n_echo`` times (next strongest echo). This is a one-tap form of
+    ``b^4``. Several echoes come from one autocorrelation: its ``n_echo`` largest peaks,
+    each outside a stronger one's main lobe; with ``S = 1 + sum b_i^2`` as the zero-lag
+    value, ``rho_i = b_i / S`` and ``S = (1 - sqrt(1 - 4R)) / 2R`` (``R = sum rho_i^2``),
+    and the filters multiply. (Re-estimating after each removal, one inverse FFT per
+    echo, measured no better on tools/bench_doa.py and cost ~0.1 ms more.) This is a one-tap form of
     delayed linear prediction (the prediction delay of WPE dereverberation; Nakatani et
     al. 2010, "Speech dereverberation based on variance-normalized delayed linear
     prediction", IEEE TASLP 18(7)); multi-tap predictors (13 taps around T) measured no
@@ -317,6 +321,7 @@ class EchoCanceller:
         self.smooth = int(smooth_bins)
         self.detect_sigma = 4.0
         self._pm1 = np.array([-1, 0, 1])
+        self.exclude = max(2, int(np.ceil(self.fs / (search_hz[1] - search_hz[0]))))  # the peak's main lobe
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
@@ -335,17 +340,22 @@ class EchoCanceller:
             self._w = np.zeros((n_mics, self.nf // 2 + 1), np.float32)
         w_full = self._w
         cols = slice(self.apply.start + ss.start, self.apply.start + ss.stop)
-        rows = np.arange(n_mics)
-        applied = False
-        for _ in range(self.n_echo):
-            xs = xa[:, ss]
-            p = xs.real * xs.real + xs.imag * xs.imag
-            env = uniform_filter1d(p, self.smooth, axis=1, mode="nearest")
-            np.divide(p, np.maximum(env, 1e-30, out=env), out=w_full[:, cols])
-            r = sfft.irfft(w_full, self.nf, axis=-1)
-            seg = r[:, self.l1:self.l2]
-            k = np.minimum(np.maximum(seg.argmax(axis=1), 1), seg.shape[1] - 2)
-            y0, y1, y2 = seg[rows[:, None], k[:, None] + self._pm1].astype(float).T
+        # one whitened autocorrelation per microphone; its n_echo largest peaks (each at
+        # least `exclude` samples from a stronger one: the main lobe of the 1-12 kHz band)
+        xs = xa[:, ss]
+        p = xs.real * xs.real + xs.imag * xs.imag
+        env = uniform_filter1d(p, self.smooth, axis=1, mode="nearest")
+        np.divide(p, np.maximum(env, 1e-30, out=env), out=w_full[:, cols])
+        r = sfft.irfft(w_full, self.nf, axis=-1)
+        seg = r[:, self.l1:self.l2]
+        r0 = np.maximum(r[:, 0].astype(float), 1e-30)
+        width = seg.shape[1]
+        rows = np.arange(n_mics)[:, None]
+        search = seg
+        lags, rhos = [], []
+        for e in range(self.n_echo):
+            k = np.minimum(np.maximum(search.argmax(axis=1), 1), width - 2)
+            y0, y1, y2 = seg[rows, k[:, None] + self._pm1].astype(float).T
             den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
             delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
             lag = self.l1 + k + delta
@@ -354,25 +364,35 @@ class EchoCanceller:
             # band B; its largest value over the searched lags reaches ~3.5 sigma, so only
             # rho above detect_sigma counts
             overlap = np.maximum(n - lag, 1.0)
-            rho = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(r[:, 0].astype(float), 1e-30)
-            rho = rho * (rho * np.sqrt(self.two_b_over_fs * overlap) > self.detect_sigma)
-            rho = np.minimum(rho * (n / overlap), 0.49)
-            b = (1 - np.sqrt(1 - 4 * rho * rho)) / (2 * np.maximum(rho, 1e-6))
-            if info is not None:
-                info.append((lag, b))
-            live = np.nonzero(b > 0)[0]
-            if len(live) == 0:
-                break
-            # phases <= ~1e3 rad: float32 error ~1e-4 rad
-            ph = np.multiply.outer(lag[live].astype(np.float32), self.w_apply)
-            fac = np.empty(ph.shape, np.complex64)
-            bb = b[live, None].astype(np.float32)
-            fac.real = 1.0 - bb * np.cos(ph)
-            fac.imag = bb * np.sin(ph)
-            xa[live] *= fac
-            applied = True
-        if not applied:  # no echo found: the input as it is
+            rho = (y1 - 0.25 * (y0 - y2) * delta) / r0
+            rho = rho * (rho * np.sqrt(self.two_b_over_fs * overlap) > self.detect_sigma) * (n / overlap)
+            lags.append(lag)
+            rhos.append(np.maximum(rho, 0.0))
+            if e + 1 < self.n_echo:  # the next echo: away from this one's main lobe
+                search = seg.copy() if e == 0 else search
+                cut = np.arange(-self.exclude, self.exclude + 1)[None, :] + k[:, None]
+                search[rows, np.clip(cut, 0, width - 1)] = -np.inf
+        lag, rho = np.stack(lags, axis=1), np.stack(rhos, axis=1)  # (n_mics, n_echo)
+        # x = s + sum_i b_i s(t - T_i): r(0) = 1 + sum b^2 =: S and r(T_i) = b_i, so
+        # rho_i = b_i / S; with R = sum rho^2, S = 1 + R S^2 gives S = (1 - sqrt(1 - 4R)) / 2R
+        # (one echo: b = (1 - sqrt(1 - 4 rho^2)) / (2 rho))
+        big_r = np.minimum((rho * rho).sum(axis=1, keepdims=True), 0.24)
+        b = rho * (1 - np.sqrt(1 - 4 * big_r)) / (2 * np.maximum(big_r, 1e-12))
+        if info is not None:
+            info.extend((lag[:, e], b[:, e]) for e in range(self.n_echo))
+        live_m, live_e = np.nonzero(b > 0)
+        if len(live_m) == 0:  # no echo found: the input as it is
             return x
+        # y = x prod_i (1 - b_i exp(-j w T_i)); phases <= ~1e3 rad: float32 error ~1e-4 rad
+        ph = np.multiply.outer(lag[live_m, live_e].astype(np.float32), self.w_apply)
+        fac = np.empty(ph.shape, np.complex64)
+        bb = b[live_m, live_e, None].astype(np.float32)
+        fac.real = 1.0 - bb * np.cos(ph)
+        fac.imag = bb * np.sin(ph)
+        for e in range(self.n_echo):
+            sel = live_e == e
+            if sel.any():
+                xa[live_m[sel]] *= fac[sel]
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
 
 
