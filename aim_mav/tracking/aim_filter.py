@@ -126,6 +126,28 @@ class AimFilter:
         rr = np.eye(2) * sigma_xy**2
         return z, u[:2].reshape(2, 1), h, rr
 
+    def image_bearing_terms(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray,
+                            dt_i_s: float, sigma_xy: float, mirror_z_m: float
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`bearing_terms` of the first-order image of the drone in a horizontal mirror
+        (a ceiling) at height ``mirror_z_m``: the image is ``M p + (0, 0, 2 z_m)`` with
+        ``M = diag(1, 1, -1)``, so ``d = R_i^T (M (p + v dt_i) + (0, 0, 2 z_m) - c_i)`` and the
+        Jacobian is the direct path's times M (the mirror height is held fixed)."""
+        p, v = self.position, self.velocity
+        m = np.array([1.0, 1.0, -1.0])
+        q = m * (p + v * dt_i_s)
+        q[2] += 2.0 * mirror_z_m
+        d = rotation.T @ (q - centre_m)
+        r = max(float(np.linalg.norm(d)), 0.05)
+        u = d / r
+        j = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2] * m[None, :]
+        h = np.zeros((2, self.n))
+        h[:, :3] = j
+        h[:, 3:6] = dt_i_s * j
+        z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
+        rr = np.eye(2) * sigma_xy**2
+        return z, u[:2].reshape(2, 1), h, rr
+
     def azimuth_terms(self, centre_m: np.ndarray, rotation: np.ndarray, azimuth_rad: float, dt_i_s: float,
                       sigma_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(z, h(x), H, R) of an azimuth-only bearing: ``h = atan2(d_y, d_x)`` with

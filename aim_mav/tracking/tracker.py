@@ -202,6 +202,15 @@ class TrackerConfig:
     el_bias_table_deg: tuple[tuple[float, float], ...] = (
         (4.0, 0.0), (7.0, 1.0), (9.0, 2.2), (12.0, 2.6), (14.5, 2.4), (17.0, 1.2), (20.0, 0.6), (26.0, 0.35),
         (40.0, 0.3), (60.0, 0.0))
+    # ceiling image (a horizontal mirror above the arrays, its height learned online): an
+    # elevation far above the direct path's that matches the image of the filter's position
+    # gives a full bearing on the image point, not just its azimuth
+    ceiling_model: bool = True
+    ceiling_cal_sigma_m: float = 0.3       # learn the mirror height only while the position is this sure
+    ceiling_min_samples: int = 20          # ... from this many windows (median of the newest ...)
+    ceiling_samples: int = 100             # ... this many)
+    ceiling_max_mad_m: float = 0.3         # ... agreeing this well
+    ceiling_sigma_scale: float = 1.5       # image bearing sigma_xy = this x the direct path's
     use_iqr: bool = True                   # IQR cleaning of the DoA (paper Sec. 5.2); False: raw DoA
     use_kalman: bool = True                # paper mode: Kalman fusion (Alg. 1); False: per-window coordinates
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -327,6 +336,14 @@ class Tracker:
         self._route_normals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
+        self._leg_speeds: deque[float] = deque(maxlen=400)
+        self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
+        self._seg_t = -math.inf           # when the route segment last advanced
+        self._still_since: float | None = None
+        self._still_at = np.zeros(3)
+        self._dwells: list[float] = []    # observed pauses at route waypoints (s)
+        self._ceiling_z: float | None = None
+        self._img_used = False
         self._hold_quiet = 0
         # the acoustic a_z drives the prediction only in vertical flight: in hover a small
         # thrust-calibration error integrates into a height drift that a single array's
@@ -565,6 +582,13 @@ class Tracker:
         if tab is not None:
             el = el - math.radians(float(np.interp(math.degrees(el), tab[0], tab[1], left=0.0, right=0.0)))
         return unit_from_az_el(d.azimuth_rad, el)
+
+    def _raw_unit(self, ob: Observation) -> np.ndarray | None:
+        """The DoA as a unit vector whatever its quality (None when absent or not finite)."""
+        d = ob.doa
+        if d is None or not (math.isfinite(d.azimuth_rad) and math.isfinite(d.elevation_rad)):
+            return None
+        return unit_from_az_el(d.azimuth_rad, d.elevation_rad)
 
     def _sigma_xy(self, quality: float) -> float:
         return self.cfg.bearing_sigma_rad / math.sqrt(max(quality, 0.05))
@@ -893,6 +917,7 @@ class Tracker:
         any_los_obs = False
         nis_sum = 0.0
         used_az = False
+        self._img_used = False
         for st, ob, u, sm, nlos in per:
             if u is None or nlos:
                 continue
@@ -904,6 +929,10 @@ class Tracker:
                 # an obstacle): keep the azimuth only
                 if count:
                     st.el_bad += cfg.el_bad_rate * (1.0 - st.el_bad)
+                    self._ceiling_sample(f, st, u)
+                if self._ceiling_update(f, st, u, ob.doa.quality, dt_i):
+                    used_az = True
+                    continue
                 used_az |= self._azimuth_update(f, st, math.atan2(float(u[1]), float(u[0])), dt_i,
                                                 cfg.reflect_az_sigma_rad)
                 continue
@@ -933,10 +962,6 @@ class Tracker:
                 self._rejects += 1
             elif used_los:
                 self._rejects = 0
-        if count and motion == "horizontal" and any(u is not None for st, ob, u, sm, nlos in per):
-            vh = float(np.hypot(*f.velocity[:2]))
-            if vh > 0.3:
-                self._leg_speed += 0.05 * (vh - self._leg_speed)
         recent_los = used_los or (self._last_los_t is not None and t_h - self._last_los_t < cfg.speed_los_memory_s)
         if not used_los:
             p = f.P
@@ -945,13 +970,22 @@ class Tracker:
             # or via the ceiling keeps the azimuth, not the elevation), de-weighted and gated
             if not used_az:
                 for st, ob, u, sm, nlos in per:
-                    if sm is None or not nlos:
+                    if not nlos:
                         continue
                     r_i = ranges.get(st.pose.id, 1.0)
                     dt_i = (t_h - r_i / self.c) - t_e
-                    su = sm.smoothed_unit
-                    ok = self._azimuth_update(f, st, math.atan2(float(su[1]), float(su[0])), dt_i,
-                                              cfg.nlos_az_sigma_rad)
+                    if count and u is not None:
+                        self._ceiling_sample(f, st, u)
+                    # the image test needs no quality floor: its gate is on the image's own
+                    # prediction, and behind an obstacle the GCC quality stays low
+                    u_img = u if u is not None else self._raw_unit(ob)
+                    ok = u_img is not None and self._ceiling_update(f, st, u_img, ob.doa.quality, dt_i)
+                    if sm is None:
+                        continue
+                    if not ok:
+                        su = sm.smoothed_unit
+                        ok = self._azimuth_update(f, st, math.atan2(float(su[1]), float(su[0])), dt_i,
+                                                  cfg.nlos_az_sigma_rad)
                     if count and u is not None and cfg.el_gate_deg > 0:
                         # does the elevation come back to the direct path's? (el_bad decays)
                         off = self._elevation_off(f, st, u, count_run=False)
@@ -965,11 +999,21 @@ class Tracker:
                     f.level(2 * self._level_index[st.pose.id] + 1, st.pose.centre_m,
                             sm.median_level_db - self._level_thrust_db(), cfg.level_nlos_sigma_db, cfg.gate_chi2)
 
+        if count and motion == "horizontal" and (used_los or used_az):
+            # the speed of the legs flown with a direction measured (a deaf stretch's own
+            # dead-reckoned speed, or a catch-up after one, must not feed back): the median
+            vh = float(np.hypot(*f.velocity[:2]))
+            if vh > 0.3:
+                self._leg_speeds.append(vh)
+                self._leg_speed = float(np.median(self._leg_speeds))
+
         # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
         # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
         # filter then coasts at constant velocity, the height held)
-        any_los = any(u is not None and not nlos for st, ob, u, sm, nlos in per)
-        if heard and not any_los:
+        # (a LoS-looking DoA that keeps being gated out -- a wall's image source -- is not one)
+        any_los = any(u is not None and not nlos and st.rejects < cfg.inflate_after_rejects
+                      for st, ob, u, sm, nlos in per)
+        if heard and not any_los and not self._img_used:
             f.zero_velocity((2,), cfg.level_sigma_m_s)
             if self._route is None:
                 # no route to follow: a weak pull of v_xy to 0, so that a coasting track
@@ -1067,6 +1111,53 @@ class Tracker:
         # an indoor drone flies below the ceiling: an elevation that puts it higher than
         # max_height_m above the array at the filter's horizontal range is a reflection
         return rh > 1.0 and rh * math.tan(el_meas) > self.cfg.max_height_m
+
+    def _ceiling_sample(self, f: AimFilter, st: _ArrayState, u: np.ndarray) -> None:
+        """One sample of the ceiling's height from an elevation well above the direct path's,
+        while the filter knows its position (``ceiling_cal_sigma_m``): the measured ray meets
+        the vertical through the filter's position at the image height z_i = 2 z_c - z, so
+        z_c = (z_i + z) / 2. The mirror height is the median of the newest samples once
+        ``ceiling_min_samples`` agree (median absolute deviation below ``ceiling_max_mad_m``)."""
+        cfg = self.cfg
+        if not cfg.ceiling_model:
+            return
+        p = f.position
+        if float(np.sqrt(max(np.trace(f.P[:3, :3]), 0.0) / 3.0)) > cfg.ceiling_cal_sigma_m:
+            return
+        us = st.pose.to_site(u)
+        d = p - st.pose.centre_m
+        rh = math.hypot(float(d[0]), float(d[1]))
+        uh = math.hypot(float(us[0]), float(us[1]))
+        if rh < 1.0 or uh < 0.05 or us[2] <= 0.0:
+            return
+        el_meas = math.atan2(float(us[2]), uh)
+        if el_meas - math.atan2(float(d[2]), rh) < math.radians(self.cfg.el_gate_deg):
+            return
+        z_img = float(st.pose.centre_m[2]) + rh * float(us[2]) / uh
+        zc = 0.5 * (z_img + float(p[2]))
+        if not (zc > float(p[2]) + 0.3 and zc > float(st.pose.centre_m[2]) + 1.0 and zc < 50.0):
+            return
+        self._ceil_samples.append(zc)
+        if len(self._ceil_samples) >= cfg.ceiling_min_samples:
+            a = np.asarray(self._ceil_samples)
+            med = float(np.median(a))
+            if float(np.median(np.abs(a - med))) < cfg.ceiling_max_mad_m:
+                self._ceiling_z = med
+
+    def _ceiling_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, quality: float, dt_i: float) -> bool:
+        """A full bearing update on the ceiling image of the filter's position (gated), once
+        the mirror height is known; False when unknown, below the filter, or gated out."""
+        zc = self._ceiling_z
+        if zc is None or zc <= float(f.position[2]) + 0.1:
+            return False
+        z, hx, h, rr = f.image_bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
+                                             self.cfg.ceiling_sigma_scale * self._sigma_xy(quality), zc)
+        if f.mahalanobis2(z, h, rr, hx) > (self.cfg.gate_chi2 if quality >= self.cfg.min_doa_quality
+                                           else self.cfg.az_gate_chi2):
+            return False
+        f.update_bearing(z, hx, h, rr)
+        self._img_used = True
+        return True
 
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
@@ -1174,6 +1265,7 @@ class Tracker:
         if n_b == 0:
             if along >= L and seg + 1 < route.shape[0] - 1:
                 self._route_seg = seg + 1          # deaf: dead-reckoned past the end
+                self._seg_t = self._t_last
             return
         k_best = seg + int(np.argmin(scores))
         if k_best <= seg:
@@ -1185,7 +1277,31 @@ class Tracker:
             self._route_cand, self._route_cand_n = k_best, 1
         if self._route_cand_n >= self.cfg.route_hold_windows:
             self._route_seg = k_best
+            self._seg_t = self._t_last
             self._route_cand, self._route_cand_n = -1, 0
+
+    def _route_dwell_watch(self, f: AimFilter) -> None:
+        """Learn how long the drone pauses at a route waypoint, from the waypoints it was heard
+        at: a stretch of horizontal speed below 0.25 m/s that ends (above 0.5 m/s) within
+        1.5 m of an interior waypoint is one pause."""
+        t = self._t_last
+        vh = float(np.hypot(*f.velocity[:2]))
+        r = self._route
+        if vh < 0.25:
+            if self._still_since is None:
+                self._still_since = t
+                self._still_at = f.position.copy()
+            return
+        if vh > 0.5 and self._still_since is not None:
+            # a corner between two level legs (a climb at a waypoint is not a pause), the
+            # pause begun and ended there
+            for k in range(1, r.shape[0] - 1):
+                a, b = r[k] - r[k - 1], r[k + 1] - r[k]
+                if (abs(a[2]) < 0.5 * np.linalg.norm(a) and abs(b[2]) < 0.5 * np.linalg.norm(b)
+                        and np.linalg.norm(r[k] - f.position) < 1.5 and np.linalg.norm(r[k] - self._still_at) < 1.5):
+                    self._dwells.append(min(t - self._still_since, 10.0))
+                    break
+            self._still_since = None
 
     def _apply_aids(self, t_e: float, f: AimFilter, per=()) -> None:
         cfg = self.cfg
@@ -1195,7 +1311,14 @@ class Tracker:
         if self._route is not None:
             self._route_segment_from_bearings(per, f.position)
             deaf = not any(u is not None or (sm is not None and nlos) for st, ob, u, sm, nlos in per)
-            if deaf and self._leg_speed > 0.2:
+            if not deaf:
+                self._route_dwell_watch(f)
+            dwell = float(np.median(self._dwells)) if self._dwells else 0.0
+            if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell:
+                # deaf at a waypoint: the drone pauses there as long as it did at the
+                # waypoints it was heard at
+                f.zero_velocity((0, 1), cfg.route_speed_sigma_m_s)
+            elif deaf and self._leg_speed > 0.2:
                 # no DoA at all (deep NLoS): the drone follows its route; keep it moving along
                 # the current segment at the speed of the last LoS leg
                 a, b = self._route[self._route_seg], self._route[self._route_seg + 1]

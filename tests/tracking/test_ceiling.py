@@ -1,0 +1,108 @@
+"""The ceiling-image bearing model: behind an obstacle a floor array often hears the drone
+only via the ceiling (image at z' = 2 z_c - z, same azimuth). The tracker learns the mirror
+height while it knows its position and then uses those DoAs as full bearings on the image.
+
+Figures when the tolerances were set (seed below): take-off aid only, 10 m square, LoS for
+the first 14 s then only the ceiling image (sigma_xy 0.02) to the end: mean 3-D error in the
+image stretch 0.81 m with the model, 4.3 m azimuth-only (range unobserved); learned mirror
+3.81 m (true 4.0: the first samples come while the azimuth-only range drifts). Random DoAs
+from 40 s on: 3.4 m with the model, 5.1 m without.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from aim_mav.records import DoaEstimate
+from aim_mav.tracking import Aids, Tracker, TrackerConfig
+from aim_mav.tracking.aim_filter import AimFilter
+from tests.tracking.synth import Seg, build_truth, placement, synthesize
+
+SEED = 20261217
+CEILING_M = 4.0
+
+
+def test_image_bearing_jacobian_matches_finite_differences():
+    rot = placement("a", (0.0, 0.0, 0.05), yaw_deg=30.0).rotation
+    c = np.array([1.0, -2.0, 0.05])
+    x0 = np.array([6.0, 3.0, 1.4, 0.7, -0.4, 0.1])
+    f = AimFilter(x0, np.eye(6), 0.0)
+    _, hx, h, _ = f.image_bearing_terms(c, rot, np.array([0.0, 0.0, 1.0]), 0.03, 0.01, CEILING_M)
+    # prediction: direction to the mirrored point
+    q = x0[:3] + x0[3:] * 0.03
+    q[2] = 2 * CEILING_M - q[2]
+    d = rot.T @ (q - c)
+    assert np.allclose(hx[:, 0], (d / np.linalg.norm(d))[:2], atol=1e-12)
+    num = np.zeros((2, 6))
+    for k in range(6):
+        for s in (1, -1):
+            xk = x0.copy()
+            xk[k] += s * 1e-6
+            g = AimFilter(xk, np.eye(6), 0.0)
+            num[:, k] += s * g.image_bearing_terms(c, rot, np.zeros(3), 0.03, 0.01, CEILING_M)[1][:, 0] / 2e-6
+    assert np.allclose(h[:, :6], num, atol=1e-6)
+
+
+def _flight():
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0)]
+    for d in [(10.0, 0.0), (0.0, 10.0), (-10.0, 0.0), (0.0, -10.0)]:
+        segs += [Seg("horizontal", 11.0, move_m=d, ramp_s=1.2), Seg("hover", 2.0)]
+    return build_truth((2.0, 2.0, 0.3), segs)
+
+
+def _image_run(garbage: bool):
+    """LoS until 14 s, then every DoA is the ceiling image (``garbage``: uniformly random from 40 s on)."""
+    truth = _flight()
+    arr = placement("a1", (7.0, -1.0, 0.05))
+    rng = np.random.default_rng(SEED)
+    run = synthesize(truth, [arr], rng)
+    c = np.asarray(arr.position_m, float)
+    for w, obs in enumerate(run.windows):
+        ob = obs[0]
+        if ob.doa is None or ob.t_s < 14.0:
+            continue
+        if garbage and ob.t_s >= 40.0:
+            az, el = rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 1.2)
+        else:
+            p = truth.at(run.t_emit_s[w, 0]).copy()
+            p[2] = 2 * CEILING_M - p[2]
+            u = arr.rotation.T @ (p - c)
+            u /= np.linalg.norm(u)
+            uxy = u[:2] + rng.normal(0.0, 0.02, 2)
+            az, el = float(np.arctan2(uxy[1], uxy[0])), float(np.arccos(min(np.linalg.norm(uxy), 1.0)))
+        obs[0] = dataclasses.replace(ob, doa=DoaEstimate(azimuth_rad=float(az), elevation_rad=float(el), quality=0.3,
+                                                         sharpness=3.0, residual_s=1e-6),
+                                     level_db=ob.level_db - 10.0)
+    return run, Aids(takeoff_m=(2.0, 2.0, 0.3))
+
+
+def _track(run, aids, t0=15.0, **cfg):
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids,
+                  config=TrackerConfig(el_bias_table_deg=(), **cfg))
+    err = []
+    for obs in run.windows:
+        e = trk.update(obs[0].t_s, obs)
+        if e is not None and e.t_s > t0:
+            err.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
+    return trk, np.array(err)
+
+
+def test_ceiling_image_learned_and_used_as_a_full_bearing():
+    run, aids = _image_run(garbage=False)
+    trk, err = _track(run, aids)
+    assert trk._ceiling_z is not None and abs(trk._ceiling_z - CEILING_M) < 0.3
+    _, err_off = _track(run, aids, ceiling_model=False)
+    assert err.mean() < 1.2
+    assert err.mean() < 0.4 * err_off.mean()
+
+
+def test_random_doas_do_not_pull_the_track_through_the_image_model():
+    """Gating: DoAs that match no image (random) must not make the track worse than the
+    azimuth-only handling does."""
+    run, aids = _image_run(garbage=True)
+    trk, err = _track(run, aids, t0=40.0)
+    assert trk._ceiling_z is not None
+    _, err_off = _track(run, aids, t0=40.0, ceiling_model=False)
+    assert err.mean() < 1.2 * err_off.mean() + 0.1
