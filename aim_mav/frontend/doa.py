@@ -60,6 +60,7 @@ from typing import Literal
 
 import numpy as np
 import scipy.fft as sfft
+import scipy.sparse
 from scipy.ndimage import uniform_filter1d
 
 from aim_mav.config import ArrayGeometry
@@ -455,7 +456,8 @@ class DoaEstimator:
         self.coarse_norm = np.maximum(self.coarse_w.sum(axis=1), 1.0)
         self.lmax = int(np.ceil(self.max_lag.max())) + 2
         self.lag_exp_all = lag_phasors(2 * np.pi * fb_all, self.fs, self.lmax).astype(np.complex64)  # (n_bins, n_lags)
-        self.lag_exp = self.lag_exp_all[self.fine]
+        self.fine_mask = np.zeros(len(fb_all), np.float32)
+        self.fine_mask[self.fine] = 1.0
         step = config.grid_step
         gx = np.arange(-1.0, 1.0 + 1e-9, step)
         vx, vy = np.meshgrid(gx, gx, indexing="ij")
@@ -463,8 +465,16 @@ class DoaEstimator:
         self.grid_v = np.stack([vx[inside], vy[inside]], axis=1)
         lag = -(self.grid_v @ self.diff_m.T) / self.c * self.fs + self.lmax  # (G, P) in table units
         i0 = np.clip(np.floor(lag).astype(int), 0, 2 * self.lmax - 1)
-        self.grid_frac = lag - i0
-        self.grid_i0 = i0 + (2 * self.lmax + 1) * np.arange(len(self.pairs))[None, :]
+        frac = lag - i0
+        flat_i0 = i0 + (2 * self.lmax + 1) * np.arange(len(self.pairs))[None, :]
+        # the coarse SRP over the grid: linear interpolation of every pair's lag table,
+        # summed over pairs, as one sparse (G, n_pairs * n_lags) matrix on the flat table
+        n_grid, n_pairs = flat_i0.shape
+        self.grid_srp = scipy.sparse.csr_matrix(
+            (np.stack([1.0 - frac, frac], axis=2).ravel(),
+             (np.repeat(np.arange(n_grid), 2 * n_pairs), np.stack([flat_i0, flat_i0 + 1], axis=2).ravel())),
+            shape=(n_grid, n_pairs * (2 * self.lmax + 1)),
+        )
         self.echo = EchoCanceller(
             sample_rate_hz=self.fs, n_samples=self.n_samples, n_echo=config.echo_cancel, lag_s=config.echo_lag_s,
             search_hz=(lo, hi), apply_hz=(c_lo, hi), smooth_bins=config.echo_smooth_bins,
@@ -496,8 +506,11 @@ class DoaEstimator:
             p0, p1 = self.pairs[sel, 0], self.pairs[sel, 1]
             cw, ml, cn, d = self.coarse_w[sel], self.max_lag[sel], self.coarse_norm[sel], self.diff_m[sel]
         c_hat = _phat(spec[p0] * np.conj(spec[p1]), self.config.phat_beta)
-        # per-pair peaks, band-limited below each pair's aliasing limit
-        lag, height = _table_peaks(gcc_table(c_hat * cw, self.lag_exp_all), self.lmax, ml, cn)
+        srp = self.config.method == "srp"
+        # per-pair peaks, band-limited below each pair's aliasing limit (and, for the SRP
+        # grid, the fine band's lag table: both from one matrix product)
+        tables = gcc_table(np.concatenate([c_hat * cw, c_hat * self.fine_mask]) if srp else c_hat * cw, self.lag_exp_all)
+        lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn)
         tau = lag / self.fs
         wts = np.clip(height, 0.02, 1.0) ** 2
         try:
@@ -505,8 +518,8 @@ class DoaEstimator:
         except AudioFormatError:
             return None
         c_hat = c_hat[:, self.fine]
-        if self.config.method == "srp":
-            v = self._grid_start(gcc_table(c_hat, self.lag_exp), sel, v)
+        if srp:
+            v = self._grid_start(tables[len(sel):], sel, v)
         parts = (np.ascontiguousarray(c_hat.real, np.float32), np.ascontiguousarray(c_hat.imag, np.float32))
         v, j, g_tau, h_tau = self._refine(parts, d, v, self.config.refine_iterations if self.config.refine else 0)
         r = float(np.hypot(*v))
@@ -527,10 +540,7 @@ class DoaEstimator:
         """Best of the LS answer and the coarse SRP grid (linear interpolation of the lag table)."""
         full = np.zeros((len(self.pairs), table.shape[1]))
         full[sel] = table
-        flat = full.ravel()
-        i0 = self.grid_i0
-        fr = self.grid_frac
-        srp = (flat[i0] * (1.0 - fr) + flat[i0 + 1] * fr).sum(axis=1)
+        srp = self.grid_srp @ full.ravel()
         k = int(np.argmax(srp))
         # score the LS answer the same way
         lag = -(self.diff_m @ v_ls) / self.c * self.fs + self.lmax
