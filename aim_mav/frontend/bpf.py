@@ -86,7 +86,8 @@ def bpf_spectrum(
     n = len(x)
     n_fft = sfft.next_fast_len(pad_factor * n, real=True)
     w = np.hanning(n + 2)[1:-1] if window is None or len(window) != n else window
-    p = np.abs(sfft.rfft((x - x.mean()) * w, n_fft)) ** 2
+    spec = sfft.rfft((x - x.mean()) * w, n_fft)
+    p = spec.real * spec.real + spec.imag * spec.imag
     return p, sample_rate_hz / n_fft
 
 
@@ -126,7 +127,7 @@ def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_
     la, lb, lc = np.log(p[k - 1] + 1e-300), np.log(p[k] + 1e-300), np.log(p[k + 1] + 1e-300)
     den = la - 2 * lb + lc
     delta = np.where(den < 0, 0.5 * (la - lc) / np.where(den < 0, den, -1.0), 0.0)
-    delta = np.clip(delta, -0.5, 0.5)
+    delta = np.minimum(np.maximum(delta, -0.5), 0.5)
     power = np.exp(lb - 0.25 * (la - lc) * delta)
     return Peaks(
         freq_hz=(k + delta) * bin_hz,
@@ -238,7 +239,7 @@ def estimate_bpf(
     amp = np.sqrt(peaks.power[idx[have]])
     bpf = float(np.sum(amp * fk / kk) / np.sum(amp))
     families = _split_families(peaks, bpf, config)
-    quality = float(np.clip(have.sum() / nh, 0, 1) * np.clip(np.max(z) / 30.0, 0, 1))
+    quality = min(max(int(have.sum()) / nh, 0.0), 1.0) * min(max(float(z.max()) / 30.0, 0.0), 1.0)
     if families is None:
         lvl = 10 * np.log10(np.sum(peaks.power[idx[have]]) + 1e-300)
         return BpfEstimate(bpf, (bpf,), (float(lvl),), quality)

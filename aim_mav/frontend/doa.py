@@ -184,6 +184,18 @@ def doa_eq2(tau_31_s: float, tau_42_s: float, *, diagonal_m: float, speed_of_sou
     return az, float(np.pi / 2 - phi)
 
 
+def _fft_length(n: int) -> int:
+    """A fast FFT length >= n: 2^k or 3 * 2^k when within 10 % of scipy's next_fast_len.
+
+    pocketfft's radix-2/3 kernels beat its radix-5 ones: 3072 points take ~20 % less
+    than 3000 for the same padded frame (measured, 6 channels, float32).
+    """
+    fast = sfft.next_fast_len(n, real=True)
+    smooth = [m for m in (2 ** int(np.ceil(np.log2(n))), 3 * 2 ** int(np.ceil(np.log2(n / 3)))) if m >= n]
+    best = min(smooth)
+    return best if best <= 1.1 * fast else fast
+
+
 def _phat(c: np.ndarray, beta: float) -> np.ndarray:
     mag = np.abs(c)
     floor = 1e-12 * mag.max() + 1e-30  # (float32: 1e-300 would underflow)
@@ -211,12 +223,12 @@ def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarr
     lags = np.arange(-lmax, lmax + 1, dtype=float)
     allowed = np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0)
     k = np.argmax(np.where(allowed, seg, -np.inf), axis=1)
-    k = np.clip(k, 1, len(lags) - 2)
+    k = np.minimum(np.maximum(k, 1), len(lags) - 2)
     rows = np.arange(len(k))
     y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
     den = y0 - 2 * y1 + y2
     delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
-    delta = np.clip(delta, -0.5, 0.5)
+    delta = np.minimum(np.maximum(delta, -0.5), 0.5)
     height = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(norm, 1e-300)
     return lags[k] + delta, height
 
@@ -309,7 +321,7 @@ class EchoCanceller:
         self.n_echo = int(n_echo)
         self.l1 = max(2, int(round(lag_s[0] * self.fs)))
         self.l2 = int(round(lag_s[1] * self.fs))
-        self.nf = sfft.next_fast_len(self.n + self.l2 + 4, real=True)
+        self.nf = _fft_length(self.n + self.l2 + 4)
         f = np.fft.rfftfreq(self.nf, 1.0 / self.fs)
         ia = np.nonzero((f >= apply_hz[0]) & (f <= min(apply_hz[1], 0.45 * self.fs)))[0]
         fa = f[ia]
@@ -372,7 +384,7 @@ class EchoCanceller:
             if e + 1 < self.n_echo:  # the next echo: away from this one's main lobe
                 search = seg.copy() if e == 0 else search
                 cut = np.arange(-self.exclude, self.exclude + 1)[None, :] + k[:, None]
-                search[rows, np.clip(cut, 0, width - 1)] = -np.inf
+                search[rows, np.minimum(np.maximum(cut, 0), width - 1)] = -np.inf
         lag, rho = np.stack(lags, axis=1), np.stack(rhos, axis=1)  # (n_mics, n_echo)
         # x = s + sum_i b_i s(t - T_i): r(0) = 1 + sum b^2 =: S and r(T_i) = b_i, so
         # rho_i = b_i / S; with R = sum rho^2, S = 1 + R S^2 gives S = (1 - sqrt(1 - 4R)) / 2R
@@ -512,7 +524,7 @@ class DoaEstimator:
         tables = gcc_table(np.concatenate([c_hat * cw, c_hat * self.fine_mask]) if srp else c_hat * cw, self.lag_exp_all)
         lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn)
         tau = lag / self.fs
-        wts = np.clip(height, 0.02, 1.0) ** 2
+        wts = np.minimum(np.maximum(height, 0.02), 1.0) ** 2
         try:
             _, _, v = ls_doa(d, tau, self.c, weights=wts)
         except AudioFormatError:
@@ -529,12 +541,12 @@ class DoaEstimator:
         # sharpness: the normalised steered response at the answer (1: every pair and bin in
         # phase); residual: rms distance from each pair's fitted TDoA to its own nearest GCC
         # peak (one Newton step on the pair's GCC, whole band)
-        sharp = float(np.clip(j / (len(sel) * len(self.omega)), 0.0, 1.0))
+        sharp = min(max(j / (len(sel) * len(self.omega)), 0.0), 1.0)
         off = np.where(h_tau < 0, -g_tau / np.where(h_tau < 0, h_tau, -1.0), 1.0 / self.fs)
         resid = float(np.sqrt(np.mean(np.minimum(np.abs(off), 2.0 / self.fs) ** 2)))
         # quality: coherence of the fit, discounted by the pair misfit (0.25 sample scale)
         q = np.sqrt(sharp) * float(np.exp(-((resid * self.fs / 0.25) ** 2)))
-        return DoaEstimate(az, el, float(np.clip(q, 0.0, 1.0)), sharpness=sharp, residual_s=resid)
+        return DoaEstimate(az, el, min(max(float(q), 0.0), 1.0), sharpness=sharp, residual_s=resid)
 
     def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray) -> np.ndarray:
         """Best of the LS answer and the coarse SRP grid (linear interpolation of the lag table)."""
@@ -544,7 +556,7 @@ class DoaEstimator:
         k = int(np.argmax(srp))
         # score the LS answer the same way
         lag = -(self.diff_m @ v_ls) / self.c * self.fs + self.lmax
-        j0 = np.clip(np.floor(lag).astype(int), 0, 2 * self.lmax - 1)
+        j0 = np.minimum(np.maximum(np.floor(lag).astype(int), 0), 2 * self.lmax - 1)
         f = lag - j0
         rows = np.arange(len(self.pairs))
         s_ls = float((full[rows, j0] * (1 - f) + full[rows, j0 + 1] * f).sum())

@@ -46,16 +46,18 @@ def check_input(
     flags: set[str] = set()
     n_mics, n = x.shape
     bad_ch = np.zeros(n_mics, bool)
-    if not np.isfinite(np.sum(x)):  # one pass: any NaN/inf makes the sum non-finite
-        finite = np.isfinite(x)
-        if not finite.all():
-            flags.add("nan")
-            bad_ch = finite.mean(axis=1) < 0.5
-            x = np.where(finite, x, 0.0)
     if n == 0:
         flags.update(("short", "silent"))
         return InputCheck(np.zeros((n_mics, n_window)), np.zeros(n_mics, bool), 0, frozenset(flags))
-    mean = x.mean(axis=1, keepdims=True)
+    total = x.sum(axis=1, keepdims=True)
+    if not np.isfinite(total).all():  # one pass: any NaN/inf makes its channel's sum non-finite
+        finite = np.isfinite(x)
+        if not finite.all():  # (not just a sum that overflowed)
+            flags.add("nan")
+            bad_ch = finite.mean(axis=1) < 0.5
+            x = np.where(finite, x, 0.0)
+            total = x.sum(axis=1, keepdims=True)
+    mean = total / n
     xc = x - mean
     rms = np.sqrt(np.einsum("ij,ij->i", xc, xc) / n)
     if n < n_window:
