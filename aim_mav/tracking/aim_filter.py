@@ -53,8 +53,12 @@ class AimFilter:
     """Wraps a filterpy EKF with the measurement functions above."""
 
     def __init__(self, x0: np.ndarray, p0: np.ndarray, t_s: float, *, n_level: int = 0,
-                 level_init: np.ndarray | None = None) -> None:
-        self.n = 6 + n_level
+                 level_init: np.ndarray | None = None, mirror: bool = False) -> None:
+        self.n_level = n_level
+        # optional last state: the height of a horizontal mirror (the ceiling), see image_bearing_terms
+        self.i_mirror = 6 + n_level if mirror else -1
+        self.mirror_init = False
+        self.n = 6 + n_level + (1 if mirror else 0)
         x = np.zeros(self.n)
         x[: np.asarray(x0).size] = np.asarray(x0, dtype=float).ravel()
         p = np.eye(self.n) * 100.0
@@ -67,8 +71,25 @@ class AimFilter:
         self.level_init = np.zeros(n_level, dtype=bool) if level_init is None else level_init.copy()
 
     def copy(self) -> AimFilter:
-        f = AimFilter(self.x.copy(), self.P.copy(), self.t_s, n_level=self.n - 6, level_init=self.level_init)
+        f = AimFilter(self.x.copy(), self.P.copy(), self.t_s, n_level=self.n_level, level_init=self.level_init,
+                      mirror=self.i_mirror >= 0)
+        f.mirror_init = self.mirror_init
         return f
+
+    @property
+    def mirror_z(self) -> float | None:
+        """The mirror (ceiling) height state, None until initialised."""
+        return float(self.ekf.x[self.i_mirror, 0]) if self.i_mirror >= 0 and self.mirror_init else None
+
+    def init_mirror(self, z_m: float, sigma_m: float) -> None:
+        i = self.i_mirror
+        if i < 0:
+            return
+        self.ekf.x[i, 0] = z_m
+        self.ekf.P[i, :] = 0.0
+        self.ekf.P[:, i] = 0.0
+        self.ekf.P[i, i] = sigma_m**2
+        self.mirror_init = True
 
     # ------------------------------------------------------------------ state
     @property
@@ -96,8 +117,10 @@ class AimFilter:
         f = np.eye(self.n)
         f[0, 3] = f[1, 4] = f[2, 5] = dt
         q = np.zeros((self.n, self.n))
-        for k in range(6, self.n):
+        for k in range(6, 6 + self.n_level):
             q[k, k] = q_level * dt
+        if self.i_mirror >= 0:
+            q[self.i_mirror, self.i_mirror] = 1e-4 * dt      # a ceiling does not move
         for k, qa in ((0, q_h), (1, q_h), (2, q_v)):
             q[k, k] = qa * dt**3 / 3.0
             q[k, k + 3] = q[k + 3, k] = qa * dt**2 / 2.0
@@ -127,12 +150,18 @@ class AimFilter:
         return z, u[:2].reshape(2, 1), h, rr
 
     def image_bearing_terms(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray,
-                            dt_i_s: float, sigma_xy: float, mirror_z_m: float
+                            dt_i_s: float, sigma_xy: float, mirror_z_m: float | None = None
                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`bearing_terms` of the first-order image of the drone in a horizontal mirror
-        (a ceiling) at height ``mirror_z_m``: the image is ``M p + (0, 0, 2 z_m)`` with
+        (a ceiling) at height z_m: the image is ``M p + (0, 0, 2 z_m)`` with
         ``M = diag(1, 1, -1)``, so ``d = R_i^T (M (p + v dt_i) + (0, 0, 2 z_m) - c_i)`` and the
-        Jacobian is the direct path's times M (the mirror height is held fixed)."""
+        Jacobian is the direct path's times M; with the mirror state (``mirror_z_m`` None) also
+        d/dz_m = 2 x the direct path's z column."""
+        if mirror_z_m is None:
+            mirror_z_m = float(self.ekf.x[self.i_mirror, 0])
+            with_state = True
+        else:
+            with_state = False
         p, v = self.position, self.velocity
         m = np.array([1.0, 1.0, -1.0])
         q = m * (p + v * dt_i_s)
@@ -140,10 +169,13 @@ class AimFilter:
         d = rotation.T @ (q - centre_m)
         r = max(float(np.linalg.norm(d)), 0.05)
         u = d / r
-        j = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2] * m[None, :]
+        j0 = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]
+        j = j0 * m[None, :]
         h = np.zeros((2, self.n))
         h[:, :3] = j
         h[:, 3:6] = dt_i_s * j
+        if with_state:
+            h[:, self.i_mirror] = 2.0 * j0[:, 2]
         z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
         rr = np.eye(2) * sigma_xy**2
         return z, u[:2].reshape(2, 1), h, rr

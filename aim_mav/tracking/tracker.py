@@ -211,6 +211,7 @@ class TrackerConfig:
     ceiling_samples: int = 100             # ... this many)
     ceiling_max_mad_m: float = 0.3         # ... agreeing this well
     ceiling_sigma_scale: float = 1.5       # image bearing sigma_xy = this x the direct path's
+    ceiling_init_sigma_m: float = 0.5      # the mirror-height state starts from the samples' median with this sigma
     use_iqr: bool = True                   # IQR cleaning of the DoA (paper Sec. 5.2); False: raw DoA
     use_kalman: bool = True                # paper mode: Kalman fusion (Alg. 1); False: per-window coordinates
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -344,6 +345,7 @@ class Tracker:
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
         self._ceiling_z: float | None = None
         self._img_used = False
+        self._img_t = -math.inf           # last accepted ceiling-image bearing
         self._hold_quiet = 0
         # the acoustic a_z drives the prediction only in vertical flight: in hover a small
         # thrust-calibration error integrates into a height drift that a single array's
@@ -780,7 +782,7 @@ class Tracker:
             self._paper = PaperFilter(p, cov, t_e, self.drone, self.cfg,
                                       poses=[st.pose for st in self.arrays.values()])
         else:
-            self._filter = AimFilter(x0, p0, t_e, n_level=self._n_level)
+            self._filter = AimFilter(x0, p0, t_e, n_level=self._n_level, mirror=self.cfg.ceiling_model)
         self._lost = False
         self._lines.clear()
         self._z_hold = float(p[2]) if source != "takeoff aid" else None
@@ -945,7 +947,9 @@ class Tracker:
             if nis > cfg.gate_chi2:
                 if count:
                     st.rejects += 1
-                    if st.rejects % cfg.inflate_after_rejects == 0:
+                    # (not while the ceiling image places the drone: a LoS-looking DoA far
+                    # off it is then a wall's image, not the filter's error)
+                    if st.rejects % cfg.inflate_after_rejects == 0 and t_h - self._img_t > 2.0:
                         # a LoS array keeps disagreeing: the filter is overconfident, not the
                         # array (an outlier does not last this long): widen P and listen again
                         _inflate(f, cfg.inflate_factor)
@@ -1040,7 +1044,8 @@ class Tracker:
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- height hold (level flight keeps its altitude)
-        if heard and cfg.height_hold_sigma_m > 0 and not np.isfinite(self.aids.altitude_at(t_e)):
+        if (heard and cfg.height_hold_sigma_m > 0 and not np.isfinite(self.aids.altitude_at(t_e))
+                and not self._route_level()):
             self._height_hold(f, per, motion, count)
         # ---- aids
         self._apply_aids(t_e, f, per)
@@ -1080,7 +1085,9 @@ class Tracker:
             p0 = np.zeros((6, 6))
             p0[:3, :3] = cov
             p0[3:, 3:] = np.eye(3) * 0.5**2
-            self._filter = AimFilter(x0, p0, f.t_s, n_level=self._n_level)
+            self._filter = AimFilter(x0, p0, f.t_s, n_level=self._n_level, mirror=self.cfg.ceiling_model)
+            if f.mirror_z is not None:
+                self._filter.init_mirror(f.mirror_z, math.sqrt(f.P[f.i_mirror, f.i_mirror]))
             self._resets += 1
             return
 
@@ -1119,7 +1126,7 @@ class Tracker:
         z_c = (z_i + z) / 2. The mirror height is the median of the newest samples once
         ``ceiling_min_samples`` agree (median absolute deviation below ``ceiling_max_mad_m``)."""
         cfg = self.cfg
-        if not cfg.ceiling_model:
+        if not cfg.ceiling_model or f.mirror_z is not None:
             return
         p = f.position
         if float(np.sqrt(max(np.trace(f.P[:3, :3]), 0.0) / 3.0)) > cfg.ceiling_cal_sigma_m:
@@ -1143,20 +1150,25 @@ class Tracker:
             med = float(np.median(a))
             if float(np.median(np.abs(a - med))) < cfg.ceiling_max_mad_m:
                 self._ceiling_z = med
+                if f.mirror_z is None:
+                    f.init_mirror(med, cfg.ceiling_init_sigma_m)
+                    if self._alt is not None and self._alt.mirror_z is None:
+                        self._alt.init_mirror(med, cfg.ceiling_init_sigma_m)
 
     def _ceiling_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, quality: float, dt_i: float) -> bool:
         """A full bearing update on the ceiling image of the filter's position (gated), once
         the mirror height is known; False when unknown, below the filter, or gated out."""
-        zc = self._ceiling_z
+        zc = f.mirror_z
         if zc is None or zc <= float(f.position[2]) + 0.1:
             return False
         z, hx, h, rr = f.image_bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
-                                             self.cfg.ceiling_sigma_scale * self._sigma_xy(quality), zc)
+                                             self.cfg.ceiling_sigma_scale * self._sigma_xy(quality))
         if f.mahalanobis2(z, h, rr, hx) > (self.cfg.gate_chi2 if quality >= self.cfg.min_doa_quality
                                            else self.cfg.az_gate_chi2):
             return False
         f.update_bearing(z, hx, h, rr)
         self._img_used = True
+        self._img_t = self._t_last
         return True
 
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
@@ -1279,6 +1291,14 @@ class Tracker:
             self._route_seg = k_best
             self._seg_t = self._t_last
             self._route_cand, self._route_cand_n = -1, 0
+
+    def _route_level(self) -> bool:
+        """Is the drone on a level leg of a route aid? (the route then gives the height, and a
+        held height -- perhaps of a climb that was not heard -- must not fight it)"""
+        if self._route is None:
+            return False
+        d = self._route[self._route_seg + 1] - self._route[self._route_seg]
+        return abs(float(d[2])) < 0.05 * max(float(np.linalg.norm(d)), 1e-6)
 
     def _route_dwell_watch(self, f: AimFilter) -> None:
         """Learn how long the drone pauses at a route waypoint, from the waypoints it was heard

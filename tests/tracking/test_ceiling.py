@@ -4,9 +4,9 @@ height while it knows its position and then uses those DoAs as full bearings on 
 
 Figures when the tolerances were set (seed below): take-off aid only, 10 m square, LoS for
 the first 14 s then only the ceiling image (sigma_xy 0.02) to the end: mean 3-D error in the
-image stretch 0.81 m with the model, 4.3 m azimuth-only (range unobserved); learned mirror
-3.81 m (true 4.0: the first samples come while the azimuth-only range drifts). Random DoAs
-from 40 s on: 3.4 m with the model, 5.1 m without.
+image stretch 0.38 m with the model, 4.3 m azimuth-only (range unobserved); mirror-height
+state 4.09 m at the end (true 4.0; initialised at 3.89 from the first samples, taken while the
+azimuth-only range drifts). Random DoAs from 40 s on: 3.4 m with the model, 5.1 m without.
 """
 
 from __future__ import annotations
@@ -92,10 +92,10 @@ def _track(run, aids, t0=15.0, **cfg):
 def test_ceiling_image_learned_and_used_as_a_full_bearing():
     run, aids = _image_run(garbage=False)
     trk, err = _track(run, aids)
-    assert trk._ceiling_z is not None and abs(trk._ceiling_z - CEILING_M) < 0.3
+    assert trk._filter.mirror_z is not None and abs(trk._filter.mirror_z - CEILING_M) < 0.2
     _, err_off = _track(run, aids, ceiling_model=False)
-    assert err.mean() < 1.2
-    assert err.mean() < 0.4 * err_off.mean()
+    assert err.mean() < 0.7
+    assert err.mean() < 0.25 * err_off.mean()
 
 
 def test_random_doas_do_not_pull_the_track_through_the_image_model():
@@ -103,6 +103,21 @@ def test_random_doas_do_not_pull_the_track_through_the_image_model():
     azimuth-only handling does."""
     run, aids = _image_run(garbage=True)
     trk, err = _track(run, aids, t0=40.0)
-    assert trk._ceiling_z is not None
+    assert trk._filter.mirror_z is not None
     _, err_off = _track(run, aids, t0=40.0, ceiling_model=False)
     assert err.mean() < 1.2 * err_off.mean() + 0.1
+
+
+def test_image_bearing_jacobian_of_the_mirror_state():
+    rot = placement("a", (0.0, 0.0, 0.05)).rotation
+    c = np.array([0.0, 0.0, 0.05])
+    f = AimFilter(np.array([5.0, 2.0, 1.5, 0.0, 0.0, 0.0]), np.eye(6), 0.0, mirror=True)
+    assert f.mirror_z is None
+    f.init_mirror(CEILING_M, 0.5)
+    _, hx, h, _ = f.image_bearing_terms(c, rot, np.zeros(3), 0.0, 0.01)
+    g = f.copy()
+    g.init_mirror(CEILING_M + 1e-6, 0.5)
+    hx2 = g.image_bearing_terms(c, rot, np.zeros(3), 0.0, 0.01)[1]
+    assert np.allclose(h[:, f.i_mirror], (hx2 - hx)[:, 0] / 1e-6, atol=1e-5)
+    # the state form equals the fixed-height form at the same height
+    assert np.allclose(hx, f.image_bearing_terms(c, rot, np.zeros(3), 0.0, 0.01, CEILING_M)[1])
