@@ -13,6 +13,11 @@ embedding (the time-mean of the LSTM outputs). A clip's answer combines its wind
   below ``min_confidence``. A softmax alone is confidently wrong on drones it never heard;
   the distance is what rejects them. A model may also have a ``_background`` class
   (noise, tones, no drone): when it wins, the answer is "unknown" too.
+* physics: when the metadata holds the drone profile of the best class (``bpf_check``,
+  written by the training tool for simulator-trained profiles), the clip's BPF measured
+  for that profile must be one the drone can fly at over the clip's length
+  (:mod:`aim_mav.identify.bpfcheck`); else "unknown". A drone whose rotor tone is outside
+  every profile's flight band is unknown by definition, whatever the network says.
 
 The model file is an ``.onnx`` with a ``.json`` of metadata beside it (classes, feature
 parameters, calibration, the sha256 of the ``.onnx``); a missing or corrupt pair is a
@@ -27,7 +32,7 @@ import math
 import os
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -35,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from aim_mav.errors import AimWarning, AudioFormatError, ConfigError
+from aim_mav.identify.bpfcheck import BpfCheck
 from aim_mav.identify.dataset import BACKGROUND
 from aim_mav.identify.features import FeatureSpec, check_mono, clip_features, resample_to
 
@@ -75,7 +81,10 @@ class Identification:
     class even when ``name`` is unknown; ``confidence`` the calibrated probability of
     ``best_match`` (0..1); ``distance`` the median Mahalanobis distance of the windows'
     embeddings to that class and ``distance_threshold`` the limit above which the sound is
-    called unknown; ``resampled_from_hz`` the input rate when the audio was resampled to the
+    called unknown; ``bpf_accepted_hz`` the BPF band ``best_match`` can fly at over the clip
+    and ``bpf_hz`` the clip's strongest rotor comb inside it (nan: none strong enough to be
+    that drone's; both None when the model has no profile for it, or the network already
+    said unknown); ``resampled_from_hz`` the input rate when the audio was resampled to the
     model's rate (None otherwise).
     """
 
@@ -87,6 +96,8 @@ class Identification:
     n_windows: int
     probabilities: Mapping[str, float] = field(default_factory=dict)
     resampled_from_hz: float | None = None
+    bpf_hz: float | None = None
+    bpf_accepted_hz: tuple[float, float] | None = None
 
     @property
     def is_known(self) -> bool:
@@ -102,6 +113,8 @@ class Identification:
             "n_windows": self.n_windows,
             "probabilities": {k: round(v, 6) for k, v in self.probabilities.items()},
             "resampled_from_hz": self.resampled_from_hz,
+            "bpf_hz": None if self.bpf_hz is None or not math.isfinite(self.bpf_hz) else round(self.bpf_hz, 3),
+            "bpf_accepted_hz": None if self.bpf_accepted_hz is None else [round(v, 3) for v in self.bpf_accepted_hz],
         }
 
 
@@ -118,6 +131,7 @@ class _Calibration:
     precision: np.ndarray        # [shape=(n_embed, n_embed)]
     distance_threshold: float
     min_confidence: float
+    bpf_checks: Mapping[str, BpfCheck] = field(default_factory=dict)
 
 
 class Identifier:
@@ -180,6 +194,11 @@ class Identifier:
 
     # -- inference ---------------------------------------------------------------------
     @property
+    def bpf_checks(self) -> Mapping[str, BpfCheck]:
+        """The physics check of each class that has a drone profile in the metadata."""
+        return self._cal.bpf_checks
+
+    @property
     def min_duration_s(self) -> float:
         """The shortest clip the model can identify: one window."""
         return self.spec.window_s
@@ -195,6 +214,11 @@ class Identifier:
         Returns the features [shape=(n_windows, n_frames, n_features)] and the original rate
         when resampling happened (None otherwise).
         """
+        feats, _, resampled = self._prepare(audio_mono, sample_rate_hz)
+        return feats, resampled
+
+    def _prepare(self, audio_mono: np.ndarray, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray, float | None]:
+        """(features, the mono clip at the model's rate, the original rate when resampled)."""
         x = check_mono(audio_mono)
         fs = float(sample_rate_hz)
         if not (math.isfinite(fs) and fs > 0):
@@ -218,7 +242,7 @@ class Identifier:
                 f"clip of {x.size / self.spec.sample_rate_hz:.3f} s is shorter than the "
                 f"{self.spec.window_s:g} s the identifier needs ({self.path.name})"
             )
-        return clip_features(x, self.spec, plan=self._plan), resampled
+        return clip_features(x, self.spec, plan=self._plan), x, resampled
 
     def decide(self, logits: np.ndarray, embeddings: np.ndarray, *, resampled_from_hz: float | None = None) -> Identification:
         """Combine the windows of one clip into an :class:`Identification` (rules in the module docstring)."""
@@ -241,17 +265,42 @@ class Identifier:
             resampled_from_hz=resampled_from_hz,
         )
 
+    def check_bpf(self, answer: Identification, audio_model_rate: np.ndarray, *,
+                  cache: dict[str, tuple[float, tuple[float, float], bool]] | None = None) -> Identification:
+        """Apply the physics check (module docstring) to a known ``answer`` for the clip
+        ``audio_model_rate`` (mono, at the model's rate); unknown answers and classes without
+        a profile in the metadata pass through unchanged. ``cache`` keeps one measurement per
+        class for the windows of one clip."""
+        check = self._cal.bpf_checks.get(answer.name) if answer.is_known else None
+        if check is None:
+            return answer
+        if cache is not None and answer.name in cache:
+            bpf_hz, band, ok = cache[answer.name]
+        else:
+            measured = check.measure(audio_model_rate, self.spec.sample_rate_hz)
+            bpf_hz, ok = measured.bpf_hz, check.passes(measured)
+            band = check.accepted_hz(audio_model_rate.size / self.spec.sample_rate_hz)
+            if cache is not None:
+                cache[answer.name] = (bpf_hz, band, ok)
+        return replace(answer, name=answer.name if ok else UNKNOWN, bpf_hz=bpf_hz, bpf_accepted_hz=band)
+
     def identify(self, audio_mono: np.ndarray, sample_rate_hz: float) -> Identification:
         """Identify the drone in a mono clip [shape=(n_samples,)] of at least ``min_duration_s``."""
-        feats, resampled = self.features(audio_mono, sample_rate_hz)
+        feats, x, resampled = self._prepare(audio_mono, sample_rate_hz)
         logits, emb = self.run_features(feats)
-        return self.decide(logits, emb, resampled_from_hz=resampled)
+        return self.check_bpf(self.decide(logits, emb, resampled_from_hz=resampled), x)
 
     def identify_windows(self, audio_mono: np.ndarray, sample_rate_hz: float) -> list[Identification]:
-        """One answer per window of the clip (feed them to :class:`IdentityVote` for a stream)."""
-        feats, resampled = self.features(audio_mono, sample_rate_hz)
+        """One answer per window of the clip (feed them to :class:`IdentityVote` for a stream).
+
+        The physics check runs once per named class on the whole clip (its flight band
+        narrows with the clip's length) and applies to every window naming that class.
+        """
+        feats, x, resampled = self._prepare(audio_mono, sample_rate_hz)
         logits, emb = self.run_features(feats)
-        return [self.decide(logits[i : i + 1], emb[i : i + 1], resampled_from_hz=resampled) for i in range(len(logits))]
+        cache: dict[str, tuple[float, tuple[float, float], bool]] = {}
+        return [self.check_bpf(self.decide(logits[i : i + 1], emb[i : i + 1], resampled_from_hz=resampled), x, cache=cache)
+                for i in range(len(logits))]
 
 
 def _read_metadata(meta_path: Path) -> dict[str, Any]:
@@ -281,6 +330,7 @@ def _parse_metadata(meta: Mapping[str, Any], meta_path: Path) -> tuple[FeatureSp
             precision=prec,
             distance_threshold=float(c["distance_threshold"]),
             min_confidence=float(c["min_confidence"]),
+            bpf_checks={str(k): BpfCheck.from_dict(v) for k, v in meta.get("bpf_check", {}).items()},
         )
     except (KeyError, TypeError, ValueError) as err:
         raise ModelError(f"{meta_path}: incomplete or malformed metadata ({type(err).__name__}: {err})") from err
@@ -288,6 +338,8 @@ def _parse_metadata(meta: Mapping[str, Any], meta_path: Path) -> tuple[FeatureSp
         raise ModelError(f"{meta_path}: classes {list(classes)}: expected >= 2 distinct names, none '{UNKNOWN}'")
     if means.ndim != 2 or means.shape[0] != len(classes) or prec.shape != (means.shape[1], means.shape[1]):
         raise ModelError(f"{meta_path}: calibration shapes {means.shape}, {prec.shape} disagree with {len(classes)} classes")
+    if set(cal.bpf_checks) - set(classes):
+        raise ModelError(f"{meta_path}: bpf_check names {sorted(set(cal.bpf_checks) - set(classes))}, not classes of the model")
     if not (cal.temperature > 0 and cal.distance_threshold > 0 and 0 <= cal.min_confidence <= 1):
         raise ModelError(f"{meta_path}: calibration values out of range (temperature, threshold > 0; 0 <= min_confidence <= 1)")
     return spec, classes, cal
