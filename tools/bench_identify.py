@@ -2,7 +2,9 @@
 """Benchmark the drone identifier: speed per second of audio on one core, and accuracy.
 
 Speed (target: <= 2 ms of compute per second of audio, one thread): for clip lengths of
-1, 3 and 10 s, the median over repeats of MFCC features, ONNX inference and the whole
+1, 3 and 10 s of a simulator render of a drone the model knows (so that the answer names
+it and the physics check, aim_mav.identify.bpfcheck, runs too), the median over repeats
+of MFCC features, ONNX inference, the BPF check alone and the whole
 ``Identifier.identify`` call; per second of audio both as elapsed (wall) time and as the
 thread's CPU time (``time.thread_time``: what the call costs, without the waiting for a
 core that a busy shared machine adds to long calls). Accuracy (``--accuracy``):
@@ -44,23 +46,41 @@ def _median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
     return 1e3 * statistics.median(times)
 
 
+def _speed_clip(ident: Identifier, duration_s: float) -> tuple[np.ndarray, str]:
+    """A render of the first drone class the model knows (a 330 Hz tone without aim_mav.sim)."""
+    from aim_mav.identify.dataset import BACKGROUND
+
+    fs = ident.spec.sample_rate_hz
+    known = [c for c in ident.classes if c != BACKGROUND]
+    try:
+        from aim_mav.config import load_drone
+        from aim_mav.identify.simdata import render_sim_clip
+
+        return render_sim_clip(load_drone(known[0]), 1, duration_s=duration_s, sample_rate_hz=fs), known[0]
+    except Exception:  # a model of the user's own classes, or no simulator: a plain tone
+        t = np.arange(int(duration_s * fs)) / fs
+        return 0.1 * np.sin(2 * np.pi * 330.0 * t) + 0.01 * np.random.default_rng(0).standard_normal(t.size), "330 Hz tone"
+
+
 def bench_speed(ident: Identifier, *, repeats: int) -> None:
     fs = ident.spec.sample_rate_hz
-    rng = np.random.default_rng(0)
-    print(f"speed, one thread, median of {repeats} (model {ident.path.name}, {len(ident.classes)} classes)")
+    long_x, what = _speed_clip(ident, 10.0)
+    print(f"speed, one thread, median of {repeats} (model {ident.path.name}, {len(ident.classes)} classes; clip: {what})")
     print("wall: elapsed time (includes waiting for the CPU on a shared machine); cpu: this thread's CPU time")
-    print(f"{'clip_s':>7} {'windows':>8} {'mfcc_ms':>9} {'onnx_ms':>9} {'identify_ms':>12} {'wall_ms_per_s':>14} "
-          f"{'cpu_ms_per_s':>13}")
+    print(f"{'clip_s':>7} {'windows':>8} {'mfcc_ms':>9} {'onnx_ms':>9} {'check_ms':>9} {'identify_ms':>12} {'wall_ms_per_s':>14} "
+          f"{'cpu_ms_per_s':>13}  answer")
     for dur in (1.0, 3.0, 10.0):
-        t = np.arange(int(dur * fs)) / fs
-        x = 0.1 * np.sin(2 * np.pi * 330.0 * t) + 0.01 * rng.standard_normal(t.size)
+        x = long_x[: int(dur * fs)]
         plan = ident.spec.mfcc_plan()
         feats = clip_features(x, ident.spec, plan=plan)
+        answer = ident.identify(x, fs)
+        check = ident.bpf_checks.get(answer.best_match)
         m = _median_ms(lambda: clip_features(x, ident.spec, plan=plan), repeats)
         o = _median_ms(lambda: ident.run_features(feats), repeats)
+        b = _median_ms(lambda: check.measure(x, fs), repeats) if check is not None else float("nan")
         a = _median_ms(lambda: ident.identify(x, fs), repeats)
         c = _median_ms(lambda: ident.identify(x, fs), repeats, clock=time.thread_time)
-        print(f"{dur:7.1f} {len(feats):8d} {m:9.3f} {o:9.3f} {a:12.3f} {a / dur:14.3f} {c / dur:13.3f}")
+        print(f"{dur:7.1f} {len(feats):8d} {m:9.3f} {o:9.3f} {b:9.3f} {a:12.3f} {a / dur:14.3f} {c / dur:13.3f}  {answer.name}")
     print("target: <= 2 ms per second of audio (issue 6)")
 
 

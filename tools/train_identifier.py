@@ -18,7 +18,10 @@ Augmentation (aim_mav.identify.dataset.augment): small pitch shifts, added noise
 random level, random gain. The model (IdentifierNet): input standardisation, one LSTM
 layer, the time-mean of its outputs as embedding, a linear layer to class logits.
 Calibration on the held-out calibration split: a softmax temperature and a Mahalanobis
-distance threshold for "unknown" (see aim_mav.identify.identifier). Prints the held-out
+distance threshold for "unknown" (see aim_mav.identify.identifier). With ``--sim`` the
+metadata also holds each profile's physics check (aim_mav.identify.bpfcheck: the clip's
+rotor comb must lie in the BPF band that drone can fly at), and the share of calibration
+renders passing their own profile's check is printed. Prints the held-out
 confusion matrix (per window and per clip), exports ONNX (checked equal to torch within
 1e-4) and the metadata JSON.
 
@@ -44,6 +47,7 @@ import numpy as np
 import torch
 from scipy.optimize import minimize_scalar
 
+from aim_mav.identify.bpfcheck import BpfCheck
 from aim_mav.identify.dataset import BACKGROUND, Augmentation, Clip, background_clips, load_clip_folder, split_groups, windows_of
 from aim_mav.identify.features import FeatureSpec
 from aim_mav.identify.identifier import METADATA_FORMAT, METADATA_VERSION, Identifier, metadata_path_for
@@ -205,8 +209,12 @@ def export_onnx(net: IdentifierNet, spec: FeatureSpec, path: Path) -> None:
 
 
 def write_model(net: IdentifierNet, spec: FeatureSpec, classes: Sequence[str], calibration: dict, training: dict,
-                out: Path) -> Path:
-    """Write ``out`` (.onnx) and its .json metadata; returns the metadata path."""
+                out: Path, *, bpf_checks: dict | None = None) -> Path:
+    """Write ``out`` (.onnx) and its .json metadata; returns the metadata path.
+
+    ``bpf_checks``: class name -> :class:`aim_mav.identify.bpfcheck.BpfCheck` of its drone
+    profile (the physics check of the identifier), for the classes that have one.
+    """
     out.parent.mkdir(parents=True, exist_ok=True)
     export_onnx(net, spec, out)
     meta = {
@@ -221,6 +229,8 @@ def write_model(net: IdentifierNet, spec: FeatureSpec, classes: Sequence[str], c
         "calibration": calibration,
         "training": training,
     }
+    if bpf_checks:
+        meta["bpf_check"] = {k: v.to_dict() for k, v in sorted(bpf_checks.items()) if k in classes}
     meta_path = metadata_path_for(out)
     meta_path.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
     return meta_path
@@ -270,9 +280,13 @@ def train_and_export(
     min_confidence: float = 0.5,
     aug: Augmentation = Augmentation(),
     sources: dict | None = None,
+    bpf_checks: dict | None = None,
     log=print,
 ) -> TrainResult:
-    """Features (+ augmentation) -> train -> calibrate -> export -> check ONNX -> held-out report."""
+    """Features (+ augmentation) -> train -> calibrate -> export -> check ONNX -> held-out report.
+
+    ``bpf_checks`` (class -> BpfCheck, from the drone profiles) go into the metadata; the
+    share of calibration clips of those classes that pass their own check is printed."""
     t0 = time.perf_counter()
     classes = tuple(sorted({c.label for c in train_clips}))
     rng = np.random.default_rng(seed)
@@ -293,7 +307,13 @@ def train_and_export(
         "sources": sources or {},
         "command": " ".join(sys.argv) if sys.argv and sys.argv[0].endswith("train_identifier.py") else None,
     }
-    meta_path = write_model(net, spec, classes, cal, training, out)
+    meta_path = write_model(net, spec, classes, cal, training, out, bpf_checks=bpf_checks)
+    if bpf_checks:
+        own = [c for c in cal_clips if c.label in bpf_checks]
+        ok = [bpf_checks[c.label].passes(bpf_checks[c.label].measure(c.audio, c.sample_rate_hz)) for c in own]
+        log(f"physics check (clip BPF in the profile's flight band): {100 * np.mean(ok):.1f} % of {len(own)} "
+            f"calibration clips pass their own profile's")
+        training["bpf_check_calibration_pass"] = float(np.mean(ok)) if ok else None
     diff = max_onnx_torch_difference(net, out, Xc[:256] if len(Xc) else X[:256])
     log(f"ONNX vs torch: max |difference| {diff:.2e} over logits and embeddings")
     if not diff <= 1e-4:
@@ -364,6 +384,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rng = np.random.default_rng(args.seed)
     train, cal, test, unknown_test = [], [], [], []
     sources: dict = {}
+    bpf_checks: dict = {}
     if args.clips is not None:
         clips = load_clip_folder(args.clips, spec)
         a, b, c = _split_clips(clips, rng, test_fraction=0.25, cal_fraction=0.2)
@@ -373,6 +394,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         names = [n for n in args.profiles.split(",") if n] or sorted(f.stem for f in (params_dir() / "drones").glob("*.yaml"))
         excl = [n for n in args.exclude.split(",") if n]
         profiles = [load_drone(n) for n in names if n not in excl]
+        bpf_checks = {p.name: BpfCheck.from_profile(p) for p in profiles}
         t0 = time.perf_counter()
         base = 1000 * args.seed
         tr = range(base, base + args.sim_train)
@@ -401,7 +423,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                        duration_s=args.sim_clip_s if args.sim else 2.0, spec=spec)
     sources["background_clips"] = n_bg
     res = train_and_export(train, cal, test, out=args.out, spec=spec, seed=args.seed, epochs=args.epochs,
-                           hidden=args.hidden, copies=args.copies, quantile=args.quantile, sources=sources)
+                           hidden=args.hidden, copies=args.copies, quantile=args.quantile, sources=sources,
+                           bpf_checks=bpf_checks)
     if unknown_test:
         u = identify_clips(res.identifier, unknown_test)
         share = float(np.mean([r.name == "unknown" for r in u]))
