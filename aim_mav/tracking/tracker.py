@@ -170,6 +170,7 @@ class TrackerConfig:
     route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
     route_hold_windows: int = 3
     route_speed_sigma_m_s: float = 0.3     # deaf on a route: velocity along the segment at the last leg's speed
+    route_max_miss_rad: float = 0.15       # a bearing this far from both candidate segments does not vote
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
@@ -248,7 +249,8 @@ class TrackerSummary:
 
 
 class _ArrayState:
-    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t")
+    __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
+                 "n_accepted")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -259,6 +261,7 @@ class _ArrayState:
         self.rejects = 0
         self.el_off_run = 0
         self.last_doa_t = -math.inf
+        self.n_accepted = 0             # LoS bearings of this array the filter accepted
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
@@ -947,15 +950,18 @@ class Tracker:
             if nis > cfg.gate_chi2:
                 if count:
                     st.rejects += 1
-                    # (not while the ceiling image places the drone: a LoS-looking DoA far
-                    # off it is then a wall's image, not the filter's error)
-                    if st.rejects % cfg.inflate_after_rejects == 0 and t_h - self._img_t > 2.0:
+                    # (not while the ceiling image places the drone, nor for an array none of
+                    # whose bearings was ever accepted: a LoS-looking DoA far off is then a
+                    # wall's image, not the filter's error)
+                    if (st.rejects % cfg.inflate_after_rejects == 0 and t_h - self._img_t > 2.0
+                            and st.n_accepted > 0):
                         # a LoS array keeps disagreeing: the filter is overconfident, not the
                         # array (an outlier does not last this long): widen P and listen again
                         _inflate(f, cfg.inflate_factor)
                 continue
             if count:
                 st.rejects = 0
+                st.n_accepted += 1
             f.update_bearing(z, hx, h, rr)
             used_los = True
             if self._n_level and np.isfinite(ob.level_db):
@@ -1262,9 +1268,9 @@ class Tracker:
                 continue
             else:
                 el_w = self.cfg.route_el_deweight
-            n_b += 1
             az_m = math.atan2(float(u[1]), float(u[0]))
             el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
+            sc = np.zeros(hi - seg)
             for j, k in enumerate(range(seg, hi)):
                 pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
                 d = (pts - st.pose.centre_m) @ st.pose.rotation     # array frame
@@ -1273,7 +1279,11 @@ class Tracker:
                 el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
                 daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
                 e2 = (daz * np.cos(el)) ** 2 + ((el - el_m) / el_w) ** 2
-                scores[j] += float(e2.min())
+                sc[j] = float(e2.min())
+            if sc.min() > self.cfg.route_max_miss_rad**2:
+                continue        # points at neither segment: a wall's image, not the drone
+            n_b += 1
+            scores += sc
         if n_b == 0:
             if along >= L and seg + 1 < route.shape[0] - 1:
                 self._route_seg = seg + 1          # deaf: dead-reckoned past the end
