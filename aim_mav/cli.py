@@ -81,6 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog=f"aim-mav {verb}", description=help_text)
     module.add_arguments(parser)
     args = parser.parse_args(argv[1:])
+    from aim_mav.blas import single_threaded_blas
+
+    single_threaded_blas()
     with warnings.catch_warnings():
         warnings.simplefilter("always", AimWarning)
         warnings.showwarning = _show_warning  # type: ignore[assignment]

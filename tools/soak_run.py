@@ -87,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     if lat.size:
         print(f"  latency median {np.median(lat):.2f} ms, p90 {np.percentile(lat, 90):.2f} ms; "
               f"headroom {stats.headroom:.1f}x real time")
+        wall_ms, cpu_ms = np.median(stats.processing_s) * 1e3, np.median(stats.processing_cpu_s) * 1e3
+        print(f"  per window: {wall_ms:.2f} ms wall, {cpu_ms:.2f} ms CPU of the processing thread (median); "
+              f"whole process {stats.process_cpu_s:.1f} CPU s over {stats.wall_s:.1f} s wall")
     dropped = stats.windows < expected - 5 or bool(set(stats.gaps) - {"closed"})
     ok = not dropped and rep.n_rejected == 0 and (growth < 5.0 if np.isfinite(growth) else True)
     print("PASS" if ok else "FAIL")

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aim_mav.blas import single_threaded_blas
 from aim_mav.eval.metrics import (
     ErrorStats,
     detection_scores,
@@ -322,7 +323,7 @@ def run_suite(experiments: Sequence[Experiment], out_dir: str | os.PathLike[str]
         for i, job in enumerate(jobs):
             collect(i, _run_group(job))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=single_threaded_blas) as pool:
             for i, res in enumerate(pool.map(_run_group, jobs)):
                 collect(i, res)
     # results crossing a process boundary are copies: match them back by value

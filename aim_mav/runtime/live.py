@@ -58,6 +58,8 @@ class RunStats:
     gaps: dict[str, int] = field(default_factory=dict)
     latencies_s: deque[float] = field(default_factory=lambda: deque(maxlen=KEEP_SAMPLES))
     processing_s: deque[float] = field(default_factory=lambda: deque(maxlen=KEEP_SAMPLES))
+    processing_cpu_s: deque[float] = field(default_factory=lambda: deque(maxlen=KEEP_SAMPLES))
+    process_cpu_s: float = 0.0     # CPU time of the whole process (every thread) over the run
     wall_s: float = 0.0
     audio_s: float = 0.0
     drone: str = ""
@@ -195,12 +197,15 @@ class LiveRunner:
         from aim_mav.mavlink import Bridge, OutputSpec
         from aim_mav.tracking import Aids, Tracker
 
+        from aim_mav.blas import single_threaded_blas
+
+        single_threaded_blas()
         site, st = self.site, self.stats
         c = site.speed_of_sound_m_s
         hop_s = float(self.capture_options.get("hop_s", self.window_s))
         capture = SiteCapture(site, sample_rate_hz=self.sample_rate_hz, window_s=self.window_s, **self.capture_options)
         outputs = [o if isinstance(o, OutputSpec) else OutputSpec(o, role="autopilot") for o in self.outputs]
-        t_wall0 = time.monotonic()
+        t_wall0, cpu0 = time.monotonic(), time.process_time()
         with capture, Bridge(outputs, flavor=self.flavor, origin=site.origin, tlog=self.tlog,  # type: ignore[arg-type]
                              signing_key=self.signing_key) as bridge:
             self._capture = capture
@@ -230,7 +235,7 @@ class LiveRunner:
 
             def handle(win) -> None:
                 nonlocal t_last
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.thread_time()
                 obs = fronts[win.array_id].process(win.t_s, win.frame * self.scale if self.scale != 1.0 else win.frame)
                 for t_s, group, captured in grouper.add(win.array_id, win.t_s, win.captured_monotonic_s, obs):
                     est = tracker.update(t_s, group)  # type: ignore[union-attr]
@@ -248,6 +253,7 @@ class LiveRunner:
                     if self.on_estimate is not None:
                         self.on_estimate(est)
                 st.processing_s.append(time.perf_counter() - t0)
+                st.processing_cpu_s.append(time.thread_time() - c0)
 
             while not self._stop.is_set():
                 item = capture.next(timeout_s=0.25)
@@ -276,6 +282,7 @@ class LiveRunner:
                     self.status(self._status_line(bridge, capture, t_last))
             st.audio_s = t_last
             st.wall_s = time.monotonic() - t_wall0
+            st.process_cpu_s = time.process_time() - cpu0
         self._capture = None
         return st
 
