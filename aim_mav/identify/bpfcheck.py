@@ -25,6 +25,11 @@ leaves only partial aliases inside it (the 288 Hz comb puts one harmonic on a 34
 candidate, 6/5 of it). No shaft-line comb here (the front end's blade-count term): its
 lines at F / n put a comb at 2/3 F on F's harmonics, the alias this check must refuse.
 No rotor tone in the flight band fails the check too: the named drone would be heard.
+
+Limits: a drone whose BPF is within the flight band of a profile passes (the network must
+tell them apart), and so do octave aliases: a 288 Hz comb puts its 1st-4th harmonics on a
+144 Hz comb (a Y6's band) and its even ones on a 576 Hz comb (a 5-inch's), which the
+salience scores at well over half of the true comb's. Short clips have wide flight bands.
 """
 
 from __future__ import annotations
