@@ -1258,12 +1258,19 @@ class Tracker:
         s = np.linspace(0.0, 1.0, 41)
         scores = np.zeros(hi - seg)
         n_b = 0
+        zc = self._filter.mirror_z if self._filter is not None else None
         for st, ob, u, sm, nlos in per:
+            mirror = False
             if nlos:
-                # NLoS: the smoothed azimuth only
-                if sm is None:
+                u_raw = u if u is not None else self._raw_unit(ob)
+                if zc is not None and u_raw is not None:
+                    # the ceiling's image of the route, azimuth and elevation
+                    u, el_w, mirror = u_raw, self.cfg.route_el_deweight, True
+                elif sm is None:
                     continue
-                u, el_w = sm.smoothed_unit, 1e3
+                else:
+                    # NLoS: the smoothed azimuth only
+                    u, el_w = sm.smoothed_unit, 1e3
             elif u is None:
                 continue
             else:
@@ -1273,6 +1280,9 @@ class Tracker:
             sc = np.zeros(hi - seg)
             for j, k in enumerate(range(seg, hi)):
                 pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
+                if mirror:
+                    pts = pts.copy()
+                    pts[:, 2] = 2.0 * zc - pts[:, 2]
                 d = (pts - st.pose.centre_m) @ st.pose.rotation     # array frame
                 rh = np.hypot(d[:, 0], d[:, 1])
                 az = np.arctan2(d[:, 1], d[:, 0])
