@@ -15,6 +15,11 @@ window was dropped, a message rejected, or RSS grew by 5 % or more (issue 7's cr
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
+import signal
+import socket
+import subprocess
 import sys
 import tempfile
 import threading
@@ -32,6 +37,29 @@ def rss_mb() -> float:
     return float("nan")
 
 
+@contextlib.contextmanager
+def mock_process(report_path: Path, *, require_origin: bool):
+    """``aim-mav mock-autopilot`` (ArduPilot) in a child process; yields the bridge's URL.
+    On exit it is interrupted, which makes it write its JSON report to ``report_path``."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    cmd = [sys.executable, "-m", "aim_mav.cli", "mock-autopilot", "--listen", f"udpin:127.0.0.1:{port}",
+           "--flavor", "ardupilot", "--report", str(report_path)]
+    if not require_origin:
+        cmd.append("--no-require-origin")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        proc.stdout.readline()  # "mock ardupilot autopilot listening on ..."
+        yield f"udpout:127.0.0.1:{port}"
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--minutes", type=float, default=30.0)
@@ -41,19 +69,19 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from aim_mav.audio.alsa_fake import replay_manifest_live
-    from aim_mav.mavlink import MockAutopilot, OutputSpec
+    from aim_mav.config import load_manifest
+    from aim_mav.mavlink import OutputSpec
     from aim_mav.runtime.live import LiveRunner
     from aim_mav.sim import load_scenario, render
 
     tmp = Path(tempfile.mkdtemp(prefix="aim-soak-"))
     manifest = render(load_scenario(args.scenario), tmp / "rec", seed=args.seed)
-    from aim_mav.config import load_manifest
-
     drone = load_manifest(manifest).drone
     duration_s = args.minutes * 60.0
     with replay_manifest_live(manifest, tmp / "alsa", speed=1.0, loop=True) as replay:
-        with MockAutopilot("udpin:127.0.0.1:0", flavor="ardupilot", require_origin=replay.site.origin is not None) as mock:
-            runner = LiveRunner(replay.site, outputs=[OutputSpec(mock.connect_url, role="autopilot")], drone=drone,
+        # the autopilot is another process, as in the field: in this one it would share our GIL
+        with mock_process(tmp / "mock.json", require_origin=replay.site.origin is not None) as url:
+            runner = LiveRunner(replay.site, outputs=[OutputSpec(url, role="autopilot")], drone=drone,
                                 units=replay.units, scale=replay.units_per_full_scale)
             rows: list[tuple[float, float]] = []
             done = threading.Event()
@@ -75,23 +103,25 @@ def main(argv: list[str] | None = None) -> int:
             stats = runner.run(duration_s=duration_s)
             wall = time.monotonic() - t_start
             done.set()
-            rep = mock.report()
+    rep = json.loads((tmp / "mock.json").read_text(encoding="utf-8"))
     expected = int(wall / 0.05)
     growth = 100.0 * (rows[-1][1] - rows[0][1]) / rows[0][1] if len(rows) >= 2 else float("nan")
     lat = np.asarray(stats.latencies_s) * 1e3
     print(f"\nsoak: {wall / 60:.1f} min wall, {stats.windows} windows processed of ~{expected} expected, "
           f"gaps {stats.gaps or 'none'}")
-    print(f"  estimates {stats.estimates}, sent {stats.sent} (not sent: {stats.not_sent or 'none'}); mock accepted {rep.n_accepted}, rejected {rep.n_rejected} "
-          f"{rep.rejected or ''}")
+    print(f"  estimates {stats.estimates}, sent {stats.sent} (not sent: {stats.not_sent or 'none'}); mock accepted "
+          f"{rep['n_accepted']}, rejected {rep['n_rejected']} {rep['rejected'] or ''}")
     print(f"  RSS growth since the first report: {growth:+.2f} % (limit 5 %)")
     if lat.size:
         print(f"  latency median {np.median(lat):.2f} ms, p90 {np.percentile(lat, 90):.2f} ms; "
               f"headroom {stats.headroom:.1f}x real time")
         wall_ms, cpu_ms = np.median(stats.processing_s) * 1e3, np.median(stats.processing_cpu_s) * 1e3
-        print(f"  per window: {wall_ms:.2f} ms wall, {cpu_ms:.2f} ms CPU of the processing thread (median); "
-              f"whole process {stats.process_cpu_s:.1f} CPU s over {stats.wall_s:.1f} s wall")
+        print(f"  per window (front end + tracker + bridge, median): {wall_ms:.2f} ms wall, {cpu_ms:.2f} ms CPU "
+              f"(headroom {stats.cpu_headroom:.1f}x per CPU second); whole process {stats.process_cpu_s:.1f} CPU s "
+              f"over {stats.wall_s:.1f} s wall ({stats.audio_s / max(stats.process_cpu_s, 1e-9):.1f}x real time "
+              "per CPU second, capture and bridge threads included)")
     dropped = stats.windows < expected - 5 or bool(set(stats.gaps) - {"closed"})
-    ok = not dropped and rep.n_rejected == 0 and (growth < 5.0 if np.isfinite(growth) else True)
+    ok = not dropped and rep["n_rejected"] == 0 and rep["n_accepted"] > 0 and (growth < 5.0 if np.isfinite(growth) else True)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
 

@@ -196,7 +196,7 @@ def estimate_bpf(
         cands = np.append(cands, previous_hz)
     if len(cands) == 0:
         return BpfEstimate(float("nan"))
-    cands = np.unique(np.round(cands, 1))
+    cands = np.sort(np.round(cands, 1))  # (repeats score alike; sorted: ties go to the lowest f0)
     scores = _salience_many(peaks, cands, nh, config.max_freq_hz)
     if n_blades is not None and n_blades > 1:
         shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)

@@ -73,6 +73,16 @@ class RunStats:
         return hop / float(np.median(self.processing_s))
 
 
+    @property
+    def cpu_headroom(self) -> float:
+        """Audio seconds per CPU second of the processing thread for one window (its median):
+        what :attr:`headroom` would be without the other threads' share of the cores and the GIL."""
+        if not self.processing_cpu_s or self.updates == 0:
+            return float("nan")
+        hop = self.audio_s / max(self.updates, 1)
+        return hop / max(float(np.median(self.processing_cpu_s)), 1e-9)
+
+
 def latency_histogram(latencies_s: Sequence[float], *, width: int = 40) -> list[str]:
     """Text histogram of latencies (ms) with median and p90, for ``--stats``."""
     if not latencies_s:
