@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -28,18 +27,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--flavor", choices=["ardupilot", "px4"], default="ardupilot", help="mock autopilot flavour")
     parser.add_argument("--gcs", action="append", default=[], metavar="CONN",
                         help="also send ADSB_VEHICLE markers here, e.g. udpout:127.0.0.1:14550 (QGroundControl)")
-
-
-def _progress(label: str):
-    last = [-1]
-
-    def show(frac: float) -> None:
-        pct = int(frac * 100)
-        if pct != last[0]:
-            last[0] = pct
-            print(f"\r{label}: {pct:3d}%", end="", file=sys.stderr, flush=True)
-
-    return show
 
 
 def summarise_recording(manifest_path: Path) -> list[str]:
@@ -72,12 +59,14 @@ def summarise_recording(manifest_path: Path) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from aim_mav.progress import Percent
     from aim_mav.sim import load_scenario, render
 
     out = Path(args.out)
     scenario = load_scenario(args.scenario)
-    manifest = render(scenario, out, seed=args.seed, progress=_progress(f"simulating {scenario.name}"))
-    print(file=sys.stderr)
+    show = Percent(f"simulating {scenario.name}")
+    manifest = render(scenario, out, seed=args.seed, progress=show)
+    show.done()
     for line in summarise_recording(manifest):
         print(line)
 
@@ -87,8 +76,9 @@ def run(args: argparse.Namespace) -> int:
     from aim_mav.runtime.cmd_track import plot_track
     from aim_mav.runtime.pipeline import track_recording, truth_errors_m
 
-    result = track_recording(manifest, progress=_progress("tracking"))
-    print(file=sys.stderr)
+    show = Percent("tracking")
+    result = track_recording(manifest, progress=show)
+    show.done()
     write_track(out / "track.csv", result.estimates)
     truth = read_truth(out / "truth.csv")
     plot_track(out / "track.png", result.estimates, truth, title="aim-mav demo")

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import signal
-import sys
 import threading
 
 
@@ -37,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from aim_mav.errors import ConfigError
     from aim_mav.formats import TrackWriter
     from aim_mav.mavlink import OutputSpec, load_signing_key
-    from aim_mav.runtime.live import LiveRunner, latency_histogram, print_status
+    from aim_mav.progress import StatusLine
+    from aim_mav.runtime.live import LiveRunner, latency_histogram
 
     site = load_site(args.site)
     if not args.mavlink and not args.gcs and not args.track_csv and not args.tlog:
@@ -55,11 +55,12 @@ def run(args: argparse.Namespace) -> int:
         aids = Aids(takeoff_m=(x, y, z))
     outputs = [OutputSpec(u, role="autopilot") for u in args.mavlink] + [OutputSpec(u, role="gcs") for u in args.gcs]
     writer = TrackWriter(args.track_csv) if args.track_csv else None
+    status = None if args.quiet else StatusLine()
     runner = LiveRunner(
         site, outputs=outputs, drone=drone, mode=args.mode, aids=aids, flavor=args.flavor, tlog=args.tlog,
         signing_key=load_signing_key(args.signing_key) if args.signing_key else None,
         on_estimate=writer.write if writer else None,
-        status=None if args.quiet else print_status,
+        status=status,
     )
 
     def _stop(signum, frame):  # noqa: ANN001
@@ -73,13 +74,14 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if writer:
             writer.close()
-    if not args.quiet:
-        print(file=sys.stderr)
+    if status is not None:
+        status.done()
     print(f"run: {stats.windows} windows, {stats.estimates} estimates, {stats.sent} sent over {stats.audio_s:.1f} s "
           f"of audio ({stats.wall_s:.1f} s wall); drone {stats.drone or 'not identified'}; "
           f"gaps {stats.gaps or 'none'}; not sent {stats.not_sent or 'none'}")
     if args.stats:
         for line in latency_histogram(stats.latencies_s):
             print(line)
-        print(f"processing headroom: {stats.headroom:.1f}x real time per window (front end + tracker + bridge)")
+        print(f"processing headroom (front end + tracker + bridge per window): {stats.headroom:.1f}x real time "
+              f"wall clock, {stats.cpu_headroom:.1f}x per CPU second")
     return 0

@@ -62,20 +62,13 @@ def run(args: argparse.Namespace) -> int:
     from aim_mav.audio import open_recording
     from aim_mav.eval.metrics import error_stats
     from aim_mav.formats import read_truth, write_track
+    from aim_mav.progress import Percent
     from aim_mav.runtime.pipeline import track_recording, truth_errors_m
 
     rec = open_recording(args.manifest)
-    last = [-1]
-
-    def progress(frac: float) -> None:
-        pct = int(frac * 100)
-        if pct != last[0] and not args.quiet:
-            last[0] = pct
-            print(f"\rtracking: {pct:3d}%", end="", file=sys.stderr, flush=True)
-
+    progress = Percent("tracking", quiet=args.quiet)
     result = track_recording(rec, mode=args.mode, drone=args.drone, use_aids=not args.no_aids, progress=progress)
-    if not args.quiet:
-        print(file=sys.stderr)
+    progress.done()
     n = write_track(args.out, result.estimates)
     rate = n / result.duration_s if result.duration_s > 0 else 0.0
     print(f"wrote {args.out}: {n} estimates ({rate:.1f} Hz) over {result.duration_s:.1f} s; "

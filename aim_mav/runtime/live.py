@@ -26,7 +26,6 @@ the bridge sees a jump).
 from __future__ import annotations
 
 import math
-import sys
 import threading
 import time
 from collections import deque
@@ -156,7 +155,7 @@ class LiveRunner:
         scale: float = 1.0,
         capture_options: dict | None = None,
         on_estimate: Callable[[Estimate], None] | None = None,
-        status: Callable[[str], None] | None = None,
+        status: Callable[..., None] | None = None,
     ) -> None:
         self.site = site
         self.outputs = list(outputs)
@@ -289,7 +288,7 @@ class LiveRunner:
                         break
                 if self.status and now - last_status >= 1.0:
                     last_status = now
-                    self.status(self._status_line(bridge, capture, t_last))
+                    self.status(self._status_line(bridge, capture, t_last), periodic=True)
             st.audio_s = t_last
             st.wall_s = time.monotonic() - t_wall0
             st.process_cpu_s = time.process_time() - cpu0
@@ -307,5 +306,3 @@ class LiveRunner:
                 f"overflows {overflows}  gaps {sum(st.gaps.values())}  events {len(tracks.events)}")
 
 
-def print_status(line: str) -> None:
-    print(f"\r{line}", end="", file=sys.stderr, flush=True)

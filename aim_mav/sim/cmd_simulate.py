@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 
@@ -15,22 +14,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from aim_mav.progress import Percent
     from aim_mav.sim.render import render
     from aim_mav.sim.scenario import load_scenario
 
     scn = load_scenario(args.scenario)
     t0 = time.monotonic()
-    last = [-1]
-
-    def progress(frac: float) -> None:
-        pct = int(frac * 100)
-        if pct != last[0] and not args.quiet:
-            last[0] = pct
-            print(f"\rrendering {scn.name}: {pct:3d}%", end="", file=sys.stderr, flush=True)
-
+    progress = Percent(f"rendering {scn.name}", quiet=args.quiet)
     path = render(scn, args.out, seed=args.seed, progress=progress)
-    if not args.quiet:
-        print(file=sys.stderr)
+    progress.done()
     wall = time.monotonic() - t0
     n_mics = sum(a.geometry.n_mics for a in scn.site.arrays)
     dur = scn.duration_s
