@@ -76,7 +76,7 @@ from aim_mav.records import Estimate, Motion, Observation, TrackStatus
 from aim_mav.tracking.aim_filter import AimFilter
 from aim_mav.tracking.doa_window import DoaHistory, DoaWindowStats
 from aim_mav.tracking.dynamics import (
-    G_M_S2, SpeedIntegrator, ThrustCalibration, YawIntegrator, sum_f2_hz2, vertical_accel_m_s2,
+    SpeedIntegrator, ThrustCalibration, YawIntegrator, sum_f2_hz2, vertical_accel_m_s2,
     yaw_accel_rad_s2,
 )
 from aim_mav.tracking.errors import TrackingError
@@ -159,7 +159,7 @@ class TrackerConfig:
     zupt_max_accel_m_s2: float = 0.15      # no ZUPT while the acoustic a_z says the drone accelerates
     level_sigma_m_s: float = 0.15          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
     q_still: float = 0.05                  # white-acceleration densities, m^2/s^3
-    q_horizontal: float = 1.5
+    q_horizontal: float = 2.0
     q_vertical: float = 0.6
     q_coast_pos: float = 0.05              # extra position random walk (m^2/s) without LoS bearings
     tilt_noise_floor: float = 0.0005       # of S / S_h - 1, subtracted before eq. 3's arccos
@@ -906,8 +906,10 @@ class Tracker:
         if motion in ("hover", "yaw"):
             q_h, q_v = cfg.q_still, cfg.q_still
         elif motion == "horizontal":
-            a_h = G_M_S2 * math.tan(self._gamma)
-            q_h, q_v = cfg.q_still + min(cfg.q_horizontal, 2.0 * a_h**2), cfg.q_still
+            # the full density whatever the tilt: forward flight shows one BPF family (the
+            # split is ~1.5 % at 1 m/s), so eq. 3's tilt reads ~0 while the drone accelerates
+            # to its leg speed, and a density from it made the filter lag a fast leg by metres
+            q_h, q_v = cfg.q_still + cfg.q_horizontal, cfg.q_still
         else:
             q_h, q_v = cfg.q_still, cfg.q_vertical
         if heard and motion in self._az_input_classes:
