@@ -110,9 +110,10 @@ def band_level_db(
         w = window if window is not None and len(window) == n else np.hanning(n + 2)[1:-1]
         p = power
         n_fft = 2 * (len(p) - 1)
-    f = np.arange(len(p)) * sample_rate_hz / n_fft
-    m = (f >= band_hz[0]) & (f <= band_hz[1])
-    power = 2.0 * p[m].sum() / (n_fft * np.sum(w**2))
+    # bins k with band_hz[0] <= k fs / n_fft <= band_hz[1]: a slice
+    lo = max(0, int(np.ceil(band_hz[0] * n_fft / sample_rate_hz - 1e-9)))
+    hi = min(len(p) - 1, int(np.floor(band_hz[1] * n_fft / sample_rate_hz + 1e-9)))
+    power = 2.0 * p[lo : hi + 1].sum() / (n_fft * float(np.dot(w, w)))
     return float(10 * np.log10(max(power, 1e-300) / p_ref**2))
 
 
