@@ -181,9 +181,11 @@ class TrackerConfig:
     reflect_az_sigma_rad: float = 0.035    # azimuth-only update of such a window
     nlos_az_sigma_rad: float = 0.06        # azimuth-only update of an NLoS array
     az_gate_chi2: float = 9.0
-    height_hold_sigma_m: float = 0.1       # level flight holds its height (0: off)
+    height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
     hold_release_accel_m_s2: float = 0.3   # |acoustic a_z| above this releases the hold
+    hold_release_level_db: float = 1.0     # |running level innovation| above this releases it (0: off)
+    hold_level_rate: float = 0.05          # ... its running-mean rate per window
     hold_chi2_el: float = 25.0             # an elevation-only DoA trend (climb signature) releases it
     az_input_vertical_only: bool = True    # acoustic a_z as filter input only in vertical flight
     use_level: bool = True                 # spherical-spreading level as a range cue (a state per array)
@@ -347,6 +349,7 @@ class Tracker:
         self._still_at = np.zeros(3)
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
         self._ceiling_z: float | None = None
+        self._lev_res = 0.0               # running level innovation of the LoS arrays (dB)
         self._img_used = False
         self._img_t = -math.inf           # last accepted ceiling-image bearing
         self._hold_quiet = 0
@@ -967,7 +970,14 @@ class Tracker:
             f.update_bearing(z, hx, h, rr)
             used_los = True
             if self._n_level and np.isfinite(ob.level_db):
-                f.level(2 * self._level_index[st.pose.id], st.pose.centre_m, ob.level_db - self._level_thrust_db(),
+                k_lev = 2 * self._level_index[st.pose.id]
+                if count and f.level_init[k_lev]:
+                    # running mean of the level innovation: a held height that is wrong (a
+                    # climb flown as a level leg) shows as a steady level disagreement
+                    r_l = max(float(np.linalg.norm(f.position - st.pose.centre_m)), 0.3)
+                    res = ob.level_db - self._level_thrust_db() - (float(f.x[6 + k_lev]) - 20.0 * math.log10(r_l))
+                    self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
+                f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
                         cfg.level_meas_sigma_db, cfg.gate_chi2)
         if count:
             if any_los_obs and not used_los:
@@ -1195,7 +1205,11 @@ class Tracker:
         the track slides down its line of sight toward the array. The hold is released while
         the class is vertical, while the sound says the drone accelerates vertically (mean
         thrust ratio of the last windows, eq. 4), and while a LoS array sees only its
-        elevation move (the signature of a climb); it re-engages at the filter's height after
+        elevation move (the signature of a climb), and while the level keeps disagreeing with
+        spherical spreading at the filter's range (``hold_release_level_db``: a climb flown
+        while moving, held level, is explained by a range too short); it is soft
+        (``height_hold_sigma_m``) so that the level and the elevation can move the height.
+        It re-engages at the filter's height after
         ``height_hold_settle`` quiet windows.
         """
         cfg = self.cfg
@@ -1206,7 +1220,8 @@ class Tracker:
             for st, ob, u, sm, nlos in per:
                 if sm is not None and not nlos and sm.chi2_el > cfg.hold_chi2_el and sm.chi2_az < self._motion_cfg.chi2_az_moving:
                     el_only = True
-            quiet = motion != "vertical" and abs(a_z) < cfg.hold_release_accel_m_s2 and not el_only
+            lev_off = cfg.hold_release_level_db > 0 and abs(self._lev_res) > cfg.hold_release_level_db
+            quiet = motion != "vertical" and abs(a_z) < cfg.hold_release_accel_m_s2 and not el_only and not lev_off
             if not quiet:
                 self._z_hold = None
                 self._hold_quiet = 0
