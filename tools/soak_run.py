@@ -66,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-s", type=float, default=60.0)
     ap.add_argument("--scenario", default="default")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--speed", type=float, default=1.0,
+                    help="play the recording at this multiple of real time: at 10, keeping up with no dropped "
+                         "window shows a processing headroom of 10x through the real capture path (default 1)")
     args = ap.parse_args(argv)
 
     from aim_mav.audio.alsa_fake import replay_manifest_live
@@ -77,8 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="aim-soak-"))
     manifest = render(load_scenario(args.scenario), tmp / "rec", seed=args.seed)
     drone = load_manifest(manifest).drone
-    duration_s = args.minutes * 60.0
-    with replay_manifest_live(manifest, tmp / "alsa", speed=1.0, loop=True) as replay:
+    duration_s = args.minutes * 60.0 * args.speed  # of audio
+    with replay_manifest_live(manifest, tmp / "alsa", speed=args.speed, loop=True) as replay:
         # the autopilot is another process, as in the field: in this one it would share our GIL
         with mock_process(tmp / "mock.json", require_origin=replay.site.origin is not None) as url:
             runner = LiveRunner(replay.site, outputs=[OutputSpec(url, role="autopilot")], drone=drone,
@@ -104,10 +107,11 @@ def main(argv: list[str] | None = None) -> int:
             wall = time.monotonic() - t_start
             done.set()
     rep = json.loads((tmp / "mock.json").read_text(encoding="utf-8"))
-    expected = int(wall / 0.05)
+    expected = int(wall * args.speed / 0.05)
     growth = 100.0 * (rows[-1][1] - rows[0][1]) / rows[0][1] if len(rows) >= 2 else float("nan")
     lat = np.asarray(stats.latencies_s) * 1e3
-    print(f"\nsoak: {wall / 60:.1f} min wall, {stats.windows} windows processed of ~{expected} expected, "
+    print(f"\nsoak: {wall / 60:.1f} min wall at {args.speed:g}x real time, {stats.windows} windows processed of "
+          f"~{expected} expected, "
           f"gaps {stats.gaps or 'none'}")
     print(f"  estimates {stats.estimates}, sent {stats.sent} (not sent: {stats.not_sent or 'none'}); mock accepted "
           f"{rep['n_accepted']}, rejected {rep['n_rejected']} {rep['rejected'] or ''}")
@@ -120,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
               f"(headroom {stats.cpu_headroom:.1f}x per CPU second); whole process {stats.process_cpu_s:.1f} CPU s "
               f"over {stats.wall_s:.1f} s wall ({stats.audio_s / max(stats.process_cpu_s, 1e-9):.1f}x real time "
               "per CPU second, capture and bridge threads included)")
-    dropped = stats.windows < expected - 5 or bool(set(stats.gaps) - {"closed"})
+    dropped = stats.windows < expected - 5 * args.speed or bool(set(stats.gaps) - {"closed"})
     ok = not dropped and rep["n_rejected"] == 0 and rep["n_accepted"] > 0 and (growth < 5.0 if np.isfinite(growth) else True)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
