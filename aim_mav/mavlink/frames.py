@@ -27,6 +27,8 @@ ENU_TO_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 def enu_to_ned(v_enu) -> np.ndarray:
     """(east, north, up) -> (north, east, down); works on [shape=(..., 3)]."""
     v = np.asarray(v_enu, dtype=float)
+    if v.ndim == 1:  # one vector (every message): no stacking machinery
+        return np.array([v[1], v[0], -v[2]])
     return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
 
 
