@@ -10,13 +10,32 @@ no benchmark figure by more than 0.1 % of the BPF).
 
 Fundamental. Candidates ``f0 = f_peak / k`` (k = 1..n_harmonics) inside the search band
 (the profile's ``bpf_range_hz``, or ``search_hz`` without a profile) are scored by the
-harmonic salience ``S(f0) = sum_k z_k`` (z_k: dB above the floor of the strongest peak
-within tolerance of k f0). Octave guards: (i) the shaft line (f_BPF / n, often strong)
-and its sub-comb make f0 / 2 win the salience; f0 is promoted to 2 f0 when the odd
-harmonics >= 3 of f0 carry less than ``odd_ratio`` of the power of the even ones (a true fundamental
-has its 3rd, 5th ... harmonics; a shaft line does not); (ii) track continuity: a
-candidate near half or twice the previous BPF gives way to one near the previous BPF
-when that one's salience is at least ``continuity_ratio`` of the best.
+harmonic salience of their first ``comb_low_harmonics`` (4) harmonics, ``S(f0) = sum_k z_k``
+(z_k: dB above the floor of the strongest peak within tolerance of k f0). Physics: a
+propeller's sound is a comb of its shaft rate whose levels fall with the harmonic number,
+so its evidence is in the first few BPF harmonics, while the upper band is crowded with
+motor and ESC lines (commutation whine at pole pairs x shaft rate, PWM lines at kHz). With
+all 8 harmonics a high candidate (~1 kHz) collected such lines at 5-8 kHz in its +-1.2 %
+windows (+-90 Hz at 7.7 kHz) and beat a 92 Hz comb (motor clips, 20 % throttle). Comb rule:
+a candidate needs at least ``comb_min_lines`` (2) lines among those first harmonics: a lone
+tone (whine, PWM line, a resonance), however strong, is not a rotor's comb; a window with
+no comb gives no BPF (NaN) rather than the frequency of a tone.
+
+Octave guards: (i) ties go to the lowest f0, so a candidate with no line of its own (k = 1)
+and no odd harmonic (only its double's comb) is replaced by its double; then the shaft
+line (f_BPF / n, often strong) and its sub-comb: f0 is promoted to 2 f0, once (n = 2, the
+octave), when the odd harmonics >= 3 of f0 carry less than ``odd_ratio`` of the power of
+the even ones (a true fundamental has its 3rd, 5th ... harmonics; a shaft line does not)
+*and* the double is itself a comb (>= ``comb_min_lines`` lines among its first harmonics)
+or its line is stronger than f0's: a BPF line with a weaker first harmonic and its 3rd
+lost in the noise is no evidence of a shaft comb. (ii) track continuity: a rotor's rpm
+cannot jump by a factor between windows (inertia), but the estimate can jump between the
+lines of one shaft comb: a candidate near 2, 1/2, 3, 1/3, 3/2 or 2/3 times the previous
+BPF (3/2: a 2-blade BPF read as the 3rd shaft harmonic when that line is strong, an
+ambiguity a profile's blade count removes and the generic range cannot) gives way to one
+near the previous BPF when that one's salience is at least ``continuity_ratio`` of the
+best. Only full frequency windows set the track (the first, half-filled window has half
+the resolution).
 
 BPF (paper Sec. 4.1): the amplitude-weighted average of the fundamental and its
 harmonics, ``f_BPF = sum_k a_k (f_k / k) / sum_k a_k`` (a_k: peak amplitude).
@@ -50,6 +69,9 @@ class BpfConfig:
     drones to single motors). ``window_s``: frequency window; longer than the 50 ms DoA
     window gives finer resolution at a latency cost of (window_s - 0.05) / 2 seconds
     (the window centre lags the newest sample by window_s / 2).
+    ``comb_low_harmonics``, ``comb_min_lines``: a candidate is scored on its first
+    comb_low_harmonics harmonics and must show comb_min_lines of them (module docstring);
+    ``max_promotions``: shaft-line promotions f0 -> 2 f0 per window.
     """
 
     search_hz: tuple[float, float] = (80.0, 1500.0)
@@ -65,6 +87,9 @@ class BpfConfig:
     odd_ratio: float = 0.25
     continuity_ratio: float = 0.5
     pad_factor: int = 1
+    comb_low_harmonics: int = 4
+    comb_min_lines: int = 2
+    max_promotions: int = 1
 
 
 @dataclass(frozen=True)
@@ -139,16 +164,20 @@ def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_
     )
 
 
-def _salience_many(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
-    """S(f0) for many candidates at once [shape=(n_candidates,)]."""
+def _harmonic_z(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
+    """z_k (dB above the floor of the strongest peak matching k f0, 0: none) [shape=(n_candidates, n_harm)]."""
     if len(peaks.freq_hz) == 0:
-        return np.zeros(len(f0))
+        return np.zeros((len(f0), n_harm))
     target = f0[:, None] * np.arange(1, n_harm + 1)[None, :]
     tol = np.maximum(0.35 * peaks.lobe_hz, 0.012 * target)
     dist = np.abs(peaks.freq_hz[None, None, :] - target[:, :, None])
     z = np.where(dist <= tol[:, :, None], peaks.snr_db[None, None, :], 0.0).max(axis=2)
-    z = np.where(target <= max_hz, z, 0.0)
-    return z.sum(axis=1)
+    return np.where(target <= max_hz, z, 0.0)
+
+
+def _salience_many(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
+    """S(f0) for many candidates at once [shape=(n_candidates,)]."""
+    return _harmonic_z(peaks, f0, n_harm, max_hz).sum(axis=1)
 
 
 def _salience(peaks: Peaks, f0: float, n_harm: int, max_hz: float) -> tuple[float, np.ndarray, np.ndarray]:
@@ -197,10 +226,15 @@ def estimate_bpf(
     if len(cands) == 0:
         return BpfEstimate(float("nan"))
     cands = np.sort(np.round(cands, 1))  # (repeats score alike; sorted: ties go to the lowest f0)
-    scores = _salience_many(peaks, cands, nh, config.max_freq_hz)
+    zk = _harmonic_z(peaks, cands, nh, config.max_freq_hz)
+    scores = zk[:, : config.comb_low_harmonics].sum(axis=1)
+    comb = (zk[:, : config.comb_low_harmonics] > 0).sum(axis=1) >= config.comb_min_lines
+    if not comb.any():
+        return BpfEstimate(float("nan"))
     if n_blades is not None and n_blades > 1:
         shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
         scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
+    scores = np.where(comb, scores, -np.inf)
     i = int(np.argmax(scores))
     f0 = float(cands[i])
     memo: dict[float, tuple[float, np.ndarray, np.ndarray]] = {}
@@ -210,24 +244,35 @@ def estimate_bpf(
             memo[f] = _salience(peaks, f, nh, config.max_freq_hz)
         return memo[f]
 
-    # octave guard (i): promote a shaft line (no odd harmonics) to its double
-    for _ in range(2):
+    # octave guard (i): a candidate with no line of its own (k = 1) and no odd harmonic is
+    # only a sub-harmonic of its double's comb; then promote a shaft line (no odd harmonics
+    # >= 3) once to its double
+    promoted = 0
+    for _ in range(4):
         s, idx, z = sal(f0)
         pw = np.where(idx >= 0, peaks.power[np.maximum(idx, 0)], 0.0)
         odd = pw[2::2].sum()    # k = 3, 5, 7
-        even = pw[1::2].sum()   # k = 2, 4, 6, 8
-        if even > 0 and odd < config.odd_ratio * even and 2 * f0 <= hi * 1.02:
+        # their even neighbours (k -+ 1): a comb whose levels fall steeply has odd
+        # harmonics as strong as its neighbours, and a shaft comb has none
+        even = 0.5 * (pw[1:-1:2].sum() + pw[3::2].sum())
+        if even <= 0 or 2 * f0 > hi * 1.02:
+            break
+        if pw[0] == 0 and odd == 0:
             f0 = 2 * f0
+        elif (promoted < config.max_promotions and odd < config.odd_ratio * even
+              and ((pw[1 : 2 * config.comb_low_harmonics : 2] > 0).sum() >= config.comb_min_lines or pw[1] > pw[0])):
+            f0 = 2 * f0
+            promoted += 1
         else:
             break
     # octave guard (ii): continuity with the previous BPF
     if previous_hz is not None and np.isfinite(previous_hz):
         ratio = f0 / previous_hz
-        if abs(ratio - 0.5) < 0.05 or abs(ratio - 2.0) < 0.1 or abs(ratio - 1 / 3) < 0.03:
+        if min(abs(ratio * m - 1.0) for m in (2.0, 0.5, 3.0, 2.0 / 3.0, 1.5)) < 0.1:
             near = np.abs(cands / previous_hz - 1.0) < 0.06
             if near.any():
                 j = np.nonzero(near)[0][np.argmax(scores[near])]
-                best_s = sal(f0)[0]
+                best_s = float(sal(f0)[2][: config.comb_low_harmonics].sum())
                 if scores[j] >= config.continuity_ratio * best_s:
                     f0 = float(cands[j])
     s, idx, z = sal(f0)
@@ -279,6 +324,13 @@ def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[np.ndarray
     return f_lo[ok], f_hi[ok], a_lo[ok], a_hi[ok]
 
 
+def _median(a: np.ndarray) -> float:
+    """np.median of a short 1-d array, without its per-call overhead."""
+    a = np.sort(a)
+    m = len(a) // 2
+    return float(a[m]) if len(a) % 2 else 0.5 * float(a[m - 1] + a[m])
+
+
 def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """Two families near f0, or None (see the module docstring).
 
@@ -289,22 +341,23 @@ def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[f
     lows, highs, wl, wh = _split_pairs(peaks, f0, config)
     if len(lows) == 0:
         return None
-    mid = 0.5 * (np.average(lows, weights=wl) + np.average(highs, weights=wh))
+    mid = 0.5 * (np.dot(lows, wl) / wl.sum() + np.dot(highs, wh) / wh.sum())
     if abs(mid - f0) > 0.5:
         lows, highs, wl, wh = _split_pairs(peaks, float(mid), config)
     if len(lows) < 2:
         return None
     lows_a, highs_a, wl_a, wh_a = lows, highs, wl, wh
-    med_l, med_h = np.median(lows_a), np.median(highs_a)
+    med_l, med_h = _median(lows_a), _median(highs_a)
     agree = (np.abs(lows_a - med_l) <= config.split_tolerance_hz) & (np.abs(highs_a - med_h) <= config.split_tolerance_hz)
     if agree.sum() < 2:
         return None
-    fa = float(np.average(lows_a[agree], weights=wl_a[agree]))
-    fb = float(np.average(highs_a[agree], weights=wh_a[agree]))
+    wl_g, wh_g = wl_a[agree], wh_a[agree]
+    fa = float(np.dot(lows_a[agree], wl_g) / wl_g.sum())
+    fb = float(np.dot(highs_a[agree], wh_g) / wh_g.sum())
     if fb - fa < config.min_split_hz:
         return None
-    la = float(20 * np.log10(np.sum(wl_a[agree]) + 1e-300))
-    lb = float(20 * np.log10(np.sum(wh_a[agree]) + 1e-300))
+    la = float(20 * np.log10(wl_g.sum() + 1e-300))
+    lb = float(20 * np.log10(wh_g.sum() + 1e-300))
     return (fa, la), (fb, lb)
 
 
@@ -356,7 +409,7 @@ class BpfAnalyzer:
         self.last_peaks = peaks
         self.last_band = (max(1, int(0.45 * lo / bin_hz)), int(top_hz / bin_hz))
         est = estimate_bpf(peaks, search_hz=self.search_hz, config=self.config, previous_hz=self._prev, n_blades=self.n_blades)
-        if np.isfinite(est.bpf_hz):
+        if np.isfinite(est.bpf_hz) and len(buf) == self.n_window:
             self._prev, self._prev_age = est.bpf_hz, 0
         else:
             self._prev_age += 1

@@ -119,3 +119,78 @@ def test_continuity_keeps_the_track_when_the_odd_harmonics_vanish(rng):
     peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
     assert estimate_bpf(peaks, search_hz=(80, 1500)).bpf_hz == pytest.approx(480.0, abs=0.5)
     assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=241.0).bpf_hz == pytest.approx(240.0, abs=0.3)
+
+
+def _lines(rng, f0, levels_db, *, tones=(), noise=0.02, duration_s=2.0):
+    """A harmonic comb (level k-1 in ``levels_db`` for harmonic k) plus lone tones, white noise."""
+    t = np.arange(int(duration_s * FS)) / FS
+    x = noise * rng.standard_normal(len(t))
+    for k, lv in enumerate(levels_db, start=1):
+        x += 10 ** (lv / 20) * np.sin(2 * np.pi * k * f0 * t + rng.uniform(0, 2 * np.pi))
+    for f, lv in tones:
+        x += 10 ** (lv / 20) * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
+    return x
+
+
+def test_strong_lone_whine_and_pwm_lines_do_not_beat_a_weaker_comb(rng):
+    # a 100 Hz BPF comb (4 harmonics, -3 dB each) in noise; 12 dB above its BPF line a lone
+    # motor whine at 953 Hz (no harmonics) and a PWM line at 7712 Hz with sidebands at
+    # +-m 350 Hz (electrical frequency): with 8 harmonics per candidate ~957 Hz collected the
+    # whine and the kHz lines and won; scored on its first 4 harmonics, as a comb, it cannot
+    tones = [(953.0, 12.0), (7712.0, 12.0)] + [(7712.0 + 350.0 * m, 6.0) for m in (-3, -2, -1, 1)]
+    x = _lines(rng, 100.0, (0, -3, -6, -9), tones=tones, noise=0.5)
+    an = BpfAnalyzer(FS)  # generic search range, no profile
+    est = np.array([an.update(fr[0]).bpf_hz for _, fr in iter_frames(x, FS)])
+    assert np.mean(np.abs(est - 100.0) < 1.0) >= 0.9
+
+
+def test_a_steeply_falling_comb_is_not_promoted_an_octave(rng):
+    # levels 0/-6/-12/-18 dB: the 3rd harmonic is a quarter of the 2nd's power; compared with
+    # its even neighbours (not with the sum of all even harmonics) it is no shaft-comb gap
+    x = _lines(rng, 100.0, (0, -6, -12, -18), noise=0.05)
+    an = BpfAnalyzer(FS)
+    est = np.array([an.update(fr[0]).bpf_hz for _, fr in iter_frames(x, FS)])
+    assert np.mean(np.abs(est - 100.0) < 0.5) >= 0.95
+
+
+def test_continuity_keeps_a_2_blade_track_when_the_3rd_shaft_harmonic_is_strongest(rng):
+    # shaft comb of 300 Hz whose 3rd line (900 Hz) is 2 dB above the BPF (600 Hz): alone the
+    # window cannot tell a 2-blade BPF from a 3-blade one; the track at 601 Hz keeps 600 Hz
+    from aim_mav.frontend import bpf_spectrum, estimate_bpf, find_peaks
+
+    t = np.arange(4800) / FS
+    levels = {1: -20, 2: 0, 3: 2, 4: -8, 5: -10, 6: -6, 7: -14, 8: -10, 9: -12, 10: -16, 11: -18, 12: -14}
+    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * 300 * k * t + k) for k, lv in levels.items())
+    x = x + 1e-3 * rng.standard_normal(len(t))
+    p, bin_hz = bpf_spectrum(x, FS, pad_factor=1)
+    peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+    assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=601.0).bpf_hz == pytest.approx(600.0, abs=0.5)
+    assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=899.0).bpf_hz == pytest.approx(900.0, abs=0.5)
+
+
+@pytest.mark.filterwarnings("ignore::scipy.io.wavfile.WavFileWarning")
+@pytest.mark.parametrize("clip", ["40000", "48000", "56000", "60000", "64000"])
+def test_crazyflie_generic_range_median_bpf_within_half_a_percent(shared_data, clip):
+    # no profile: the shaft line (~327 Hz at 40000) and the strong 3rd shaft harmonic are in
+    # the generic 80-1500 Hz range; the reference is the profile's whole-clip fit
+    from aim_mav.config import load_drone
+
+    prof = load_drone("crazyflie21")
+    ref, _ = _clip(shared_data / "crazyflie_propellers" / f"{clip}.wav", search_hz=prof.bpf_range_hz, n_blades=prof.n_blades)
+    _, v = _clip(shared_data / "crazyflie_propellers" / f"{clip}.wav")
+    assert abs(np.nanmedian(v) / ref - 1.0) < 0.005
+
+
+@pytest.mark.filterwarnings("ignore::scipy.io.wavfile.WavFileWarning")
+def test_motor_clips_generic_range_bpf_proportional_to_throttle(shared_data):
+    # no rating: 80-1500 Hz holds the 20-30 % clips' motor whine (~0.8-0.95 kHz) and the
+    # analysis reaches their PWM lines (~7.7 kHz); the BPF must still follow the throttle
+    rows = []
+    for f in sorted((shared_data / "motor_throttle_clips").glob("*.wav")):
+        thr = int(f.stem.split("_")[-2].rstrip("pct"))
+        _, v = _clip(f)
+        assert np.mean(np.isfinite(v)) > 0.6
+        rows.append((thr, np.nanmedian(v)))
+    k = np.median([b / t for t, b in rows])
+    ratios = np.array([b / (k * t) for t, b in rows])
+    assert np.all((ratios > 0.75) & (ratios < 1.33)), ratios
