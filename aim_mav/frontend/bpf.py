@@ -34,7 +34,7 @@ lines of one shaft comb: a candidate near 2, 1/2, 3, 1/3, 3/2 or 2/3 times the p
 BPF (3/2: a 2-blade BPF read as the 3rd shaft harmonic when that line is strong, an
 ambiguity a profile's blade count removes and the generic range cannot) gives way to one
 near the previous BPF when that one's salience is at least ``continuity_ratio`` of the
-best. Only full frequency windows set the track (the first, half-filled window has half
+best (that one need not be a comb by itself: the track is the comb's evidence). Only full frequency windows set the track (the first, half-filled window has half
 the resolution).
 
 BPF (paper Sec. 4.1): the amplitude-weighted average of the fundamental and its
@@ -234,8 +234,7 @@ def estimate_bpf(
     if n_blades is not None and n_blades > 1:
         shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
         scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
-    scores = np.where(comb, scores, -np.inf)
-    i = int(np.argmax(scores))
+    i = int(np.argmax(np.where(comb, scores, -np.inf)))
     f0 = float(cands[i])
     memo: dict[float, tuple[float, np.ndarray, np.ndarray]] = {}
 
