@@ -178,6 +178,7 @@ class TrackerConfig:
     coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route: weak v_xy = 0
     los_doa_memory_s: float = 0.5          # no usable DoA this long: the array reads NLoS
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
+    el_bad_report_rate: float = 0.25       # ... the same share for the reported LoS decision (los_by_array)
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
     reflect_az_sigma_rad: float = 0.035    # azimuth-only update of such a window
     nlos_az_sigma_rad: float = 0.06        # azimuth-only update of an NLoS array
@@ -253,7 +254,7 @@ class TrackerSummary:
 
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
-                 "n_accepted")
+                 "n_accepted", "el_bad_fast")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -265,6 +266,7 @@ class _ArrayState:
         self.el_off_run = 0
         self.last_doa_t = -math.inf
         self.n_accepted = 0             # LoS bearings of this array the filter accepted
+        self.el_bad_fast = 0.0          # the same share at the reporting rate (los_by_array)
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
@@ -509,10 +511,11 @@ class Tracker:
 
     def los_by_array(self) -> dict[str, bool]:
         """The LoS decision per array id after the last update: False when the array is NLoS
-        (detector, or its elevation keeps disagreeing with the direct path's), or gave no
+        (detector, or its elevation keeps disagreeing with the direct path's: the filter drops
+        an array's elevation on a slow running share, the report on a faster one), or gave no
         usable DoA for ``los_doa_memory_s`` (a blocked array often hears no direction at all)."""
         t = self._t_last if self._t_last is not None else -math.inf
-        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5
+        return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5 and st.el_bad_fast < 0.5
                           and t - st.last_doa_t <= self.cfg.los_doa_memory_s)
                 for aid, st in self.arrays.items()}
 
@@ -940,6 +943,7 @@ class Tracker:
                 # an obstacle): keep the azimuth only
                 if count:
                     st.el_bad += cfg.el_bad_rate * (1.0 - st.el_bad)
+                    st.el_bad_fast += cfg.el_bad_report_rate * (1.0 - st.el_bad_fast)
                     self._ceiling_sample(f, st, u)
                 if self._ceiling_update(f, st, u, ob.doa.quality, dt_i):
                     used_az = True
@@ -949,6 +953,7 @@ class Tracker:
                 continue
             if count:
                 st.el_bad -= cfg.el_bad_rate * st.el_bad
+                st.el_bad_fast -= cfg.el_bad_report_rate * st.el_bad_fast
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
             nis = f.mahalanobis2(z, h, rr, hx)
@@ -1013,6 +1018,7 @@ class Tracker:
                         # does the elevation come back to the direct path's? (el_bad decays)
                         off = self._elevation_off(f, st, u, count_run=False)
                         st.el_bad += cfg.el_bad_rate * ((1.0 if off else 0.0) - st.el_bad)
+                        st.el_bad_fast += cfg.el_bad_report_rate * ((1.0 if off else 0.0) - st.el_bad_fast)
                     used_az |= ok and st.el_bad >= 0.5 and not st.nlos.nlos
             if used_az:
                 p[:3, :3] -= np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
