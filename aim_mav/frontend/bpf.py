@@ -34,7 +34,10 @@ lines of one shaft comb: a candidate near 2, 1/2, 3, 1/3, 3/2 or 2/3 times the p
 BPF (3/2: a 2-blade BPF read as the 3rd shaft harmonic when that line is strong, an
 ambiguity a profile's blade count removes and the generic range cannot) gives way to one
 near the previous BPF when that one's salience is at least ``continuity_ratio`` of the
-best (that one need not be a comb by itself: the track is the comb's evidence). Only full frequency windows set the track (the first, half-filled window has half
+best (that one need not be a comb by itself: the track is the comb's evidence), and,
+against a lower reading, only while the track's own line is the stronger of the two: the
+BPF is the strongest line of its shaft comb (the blade-passing harmonics carry the loading
+noise), so a stronger lower line is a fundamental the track has doubled, not a shaft line. Only full frequency windows set the track (the first, half-filled window has half
 the resolution).
 
 BPF (paper Sec. 4.1): the amplitude-weighted average of the fundamental and its
@@ -180,6 +183,13 @@ def _salience_many(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> 
     return _harmonic_z(peaks, f0, n_harm, max_hz).sum(axis=1)
 
 
+def _line_power(peaks: Peaks, f: float) -> float:
+    """Power of the strongest peak within the harmonic tolerance of f (0: none)."""
+    tol = max(0.35 * peaks.lobe_hz, 0.012 * f)
+    m = np.abs(peaks.freq_hz - f) <= tol
+    return float(peaks.power[m].max()) if m.any() else 0.0
+
+
 def _salience(peaks: Peaks, f0: float, n_harm: int, max_hz: float) -> tuple[float, np.ndarray, np.ndarray]:
     """S(f0) and, per harmonic k = 1..K, the matched peak index (-1: none) and its dB."""
     kk = np.arange(1, n_harm + 1)
@@ -272,7 +282,14 @@ def estimate_bpf(
             if near.any():
                 j = np.nonzero(near)[0][np.argmax(scores[near])]
                 best_s = float(sal(f0)[2][: config.comb_low_harmonics].sum())
-                if scores[j] >= config.continuity_ratio * best_s:
+                keep = scores[j] >= config.continuity_ratio * best_s
+                if keep and ratio < 1.0:
+                    # below the track: kept only while the track's own line is the stronger
+                    # (the BPF is the strongest line of its shaft comb; a lower line stronger
+                    # than the track's is a fundamental the track has doubled)
+                    own, trk = _line_power(peaks, f0), _line_power(peaks, float(cands[j]))
+                    keep = trk >= own
+                if keep:
                     f0 = float(cands[j])
     s, idx, z = sal(f0)
     have = idx >= 0

@@ -194,3 +194,17 @@ def test_motor_clips_generic_range_bpf_proportional_to_throttle(shared_data):
     k = np.median([b / t for t, b in rows])
     ratios = np.array([b / (k * t) for t, b in rows])
     assert np.all((ratios > 0.75) & (ratios < 1.33)), ratios
+
+
+def test_a_doubled_track_gives_way_to_a_stronger_fundamental(rng):
+    # a 330 Hz comb with falling levels read while the track is at 2 x 330 Hz (an octave
+    # error): the 330 Hz line is stronger than the track's 660 Hz line, so the track yields
+    from aim_mav.frontend import bpf_spectrum, estimate_bpf, find_peaks
+
+    t = np.arange(4800) / FS
+    levels = {1: 0, 2: -2, 3: -5, 4: -7, 5: -9, 6: -11, 7: -13, 8: -15}
+    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * 330 * k * t + k) for k, lv in levels.items())
+    x = x + 1e-3 * rng.standard_normal(len(t))
+    p, bin_hz = bpf_spectrum(x, FS, pad_factor=1)
+    peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+    assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=661.0).bpf_hz == pytest.approx(330.0, abs=0.5)
