@@ -84,7 +84,8 @@ def motor(search_hz=MOTOR_SEARCH_HZ, title="search 40-480 Hz from the motor rati
     for t, name, b, fin in rows:
         r = b / (k * t)
         tag = "ok" if 0.75 <= r <= 1.33 else ("OCTAVE?" if (abs(np.log2(r)) > 0.75) else "off")
-        lines.append(f"  {name:<28} throttle {t:>3} %  BPF {b:>7.1f} Hz  BPF/(k*throttle) {r:5.2f}  {tag}")
+        lines.append(f"  {name:<28} throttle {t:>3} %  BPF {b:>7.1f} Hz  BPF/(k*throttle) {r:5.2f}  {tag:<7}"
+                     f"  frames with a comb {100 * fin:3.0f} %")
     good = sum(0.75 <= b / (k * t) <= 1.33 for t, _, b, _ in rows)
     lines.append(f"  k = median(BPF/throttle) = {k:.2f} Hz per %; {good}/{len(rows)} clips within -25/+33 % of proportional")
     return lines
