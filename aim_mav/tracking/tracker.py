@@ -36,7 +36,7 @@ range); after ``acquire_timeout_s`` of sound without either, a prior (``prior_he
 above the array plane along the bearing, large covariance: the summary says so).
 
 Real renders (simulator audio through the real front end) differ from the synthetic
-observations in four ways the default mode now handles, each measured on tuning renders
+observations in five ways the default mode now handles, each measured on tuning renders
 (seed 0, /work/tune) against truth:
 
 * the ceiling reflection biases the elevation UP near the array plane (+2.5..3 deg at
@@ -53,7 +53,13 @@ observations in four ways the default mode now handles, each measured on tuning 
   ``max_height_m``, gives an azimuth-only update and, when persistent, makes the array NLoS
   (:meth:`Tracker.los_by_array`); with a route aid, the segment is chosen from the bearings
   and the progress along it (not from the short-biased estimate), and deaf stretches coast
-  along the segment at the last leg's speed.
+  along the segment at the last leg's speed;
+* behind an obstacle a floor array often hears the drone only via the ceiling (same
+  azimuth, elevation of the image at 2 z_c - z): the ceiling height is learned online
+  (median of samples while the position is known, then a filter state) and such DoAs become
+  full bearings on the image point (:meth:`Tracker._ceiling_update`, gated, no quality
+  floor); a route is then followed through deaf stretches at the median speed of the legs
+  flown with a direction measured, pausing at waypoints as long as at the heard ones.
 
 Honest limits: with one planar array range is the weak direction. It comes from the
 vertical dynamics, the level, the elevation (poor near the array plane) and the aids; a
