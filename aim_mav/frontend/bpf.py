@@ -169,12 +169,18 @@ def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_
 
 def _harmonic_z(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
     """z_k (dB above the floor of the strongest peak matching k f0, 0: none) [shape=(n_candidates, n_harm)]."""
-    if len(peaks.freq_hz) == 0:
+    if len(peaks.freq_hz) == 0 or len(f0) == 0:
         return np.zeros((len(f0), n_harm))
     target = f0[:, None] * np.arange(1, n_harm + 1)[None, :]
     tol = np.maximum(0.35 * peaks.lobe_hz, 0.012 * target)
-    dist = np.abs(peaks.freq_hz[None, None, :] - target[:, :, None])
-    z = np.where(dist <= tol[:, :, None], peaks.snr_db[None, None, :], 0.0).max(axis=2)
+    # peaks are in frequency order: each window is a run [first, last) of them
+    first = np.searchsorted(peaks.freq_hz, target - tol, "left")
+    last = np.searchsorted(peaks.freq_hz, target + tol, "right")
+    z = np.zeros(target.shape)
+    top = len(peaks.freq_hz) - 1
+    for d in range(int((last - first).max())):
+        i = first + d
+        z = np.maximum(z, np.where(i < last, peaks.snr_db[np.minimum(i, top)], 0.0))
     return np.where(target <= max_hz, z, 0.0)
 
 
