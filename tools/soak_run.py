@@ -81,7 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     manifest = render(load_scenario(args.scenario), tmp / "rec", seed=args.seed)
     drone = load_manifest(manifest).drone
     duration_s = args.minutes * 60.0 * args.speed  # of audio
-    with replay_manifest_live(manifest, tmp / "alsa", speed=args.speed, loop=True) as replay:
+    # the feeder (the fake device's side) is a child process too: at --speed 10 its loop would
+    # otherwise take a share of our GIL that a real array never does
+    with replay_manifest_live(manifest, tmp / "alsa", speed=args.speed, loop=True, feeders_in_process=True) as replay:
         # the autopilot is another process, as in the field: in this one it would share our GIL
         with mock_process(tmp / "mock.json", require_origin=replay.site.origin is not None) as url:
             runner = LiveRunner(replay.site, outputs=[OutputSpec(url, role="autopilot")], drone=drone,

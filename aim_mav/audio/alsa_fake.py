@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import array
 import fcntl
+import multiprocessing
 import os
 import termios
 import threading
@@ -126,7 +127,8 @@ class FifoFeeder:
     """
 
     def __init__(self, fd: int, frames: np.ndarray, *, sample_rate_hz: int, chunk_frames: int = 480,
-                 loop: bool = False, speed: float = 1.0, max_queued_s: float | None = None) -> None:
+                 loop: bool = False, speed: float = 1.0, max_queued_s: float | None = None,
+                 in_process: bool = False) -> None:
         if frames.ndim != 2 or frames.dtype != np.int16:
             raise ValueError(f"frames must be int16 [shape=(n, n_channels)], got {frames.dtype} {frames.shape}")
         self.fd = fd
@@ -141,10 +143,20 @@ class FifoFeeder:
             None if max_queued_s is None else int(max_queued_s * self.rate) * frames.shape[1] * 2
         )
         self._silence = np.zeros((self.chunk, frames.shape[1]), np.int16).tobytes()
-        self._stop = threading.Event()
         self._resume_at = 0.0
-        self._lock = threading.Lock()
-        self._thread = threading.Thread(target=self._run, name="aim-fifo-feeder", daemon=True)
+        if in_process:
+            # a child process (fork) instead of a thread: at many times real time the feeder's
+            # Python loop would otherwise compete for the capturing process's GIL, which a
+            # real array never does. pause() and the frame counters are thread-mode only.
+            ctx = multiprocessing.get_context("fork")
+            self._stop = ctx.Event()
+            self._lock = ctx.Lock()
+            self._thread = ctx.Process(target=self._run, name="aim-fifo-feeder", daemon=True)
+        else:
+            self._stop = threading.Event()
+            self._lock = threading.Lock()
+            self._thread = threading.Thread(target=self._run, name="aim-fifo-feeder", daemon=True)
+        self.in_process = in_process
 
     def start(self) -> FifoFeeder:
         self._thread.start()
@@ -152,12 +164,16 @@ class FifoFeeder:
 
     def pause(self, seconds: float) -> None:
         """Write nothing for ``seconds`` from now (the reader blocks: a stalled device)."""
+        if self.in_process:
+            raise RuntimeError("FifoFeeder.pause needs the thread mode (in_process=False)")
         with self._lock:
             self._resume_at = time.monotonic() + seconds
 
     def stop(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
+        if self.in_process and self._thread.is_alive():
+            self._thread.kill()
 
     def _run(self) -> None:
         n = len(self.frames)
@@ -329,6 +345,7 @@ def replay_manifest_live(
     chunk_frames: int = 480,
     peak_full_scale: float = 0.5,
     max_queued_s: float | None = None,
+    feeders_in_process: bool = False,
 ) -> Iterator[LiveReplay]:
     """Play a recording (manifest + WAVs) on one fake ALSA array per manifest array.
 
@@ -337,7 +354,8 @@ def replay_manifest_live(
     the site's channel map reads them back), int16, one scale for all arrays
     (``peak_full_scale`` at the loudest sample), at ``speed`` x real time; after the end
     the devices deliver silence (or the recording again with ``loop``). ``chunk_frames``
-    must equal the capture's ``blocksize_frames``; ``max_queued_s`` as in :class:`FifoFeeder`.
+    must equal the capture's ``blocksize_frames``; ``max_queued_s`` and ``feeders_in_process``
+    (``in_process``) as in :class:`FifoFeeder`.
     """
     from dataclasses import replace
 
@@ -362,7 +380,8 @@ def replay_manifest_live(
     with fake_alsa_arrays(directory, fakes) as fds:
         feeders = {
             a.id: FifoFeeder(fds[names[a.id]], to_int16_frames(audio[a.id] * scale), sample_rate_hz=m.sample_rate_hz,
-                             chunk_frames=chunk_frames, loop=loop, speed=speed, max_queued_s=max_queued_s)
+                             chunk_frames=chunk_frames, loop=loop, speed=speed, max_queued_s=max_queued_s,
+                             in_process=feeders_in_process)
             for a in m.arrays
         }
         site = Site(

@@ -43,13 +43,14 @@ def flight(tmp_path_factory):
     return d / "rec" / "manifest.yaml"
 
 
-def test_replayed_flight_is_captured_as_recorded(portaudio, flight, tmp_path):
+@pytest.mark.parametrize("feeders_in_process", [False, True], ids=["feeder-thread", "feeder-process"])
+def test_replayed_flight_is_captured_as_recorded(portaudio, flight, tmp_path, feeders_in_process):
     from aim_mav.frontend import FrontEnd, iter_frames
 
     m = load_manifest(flight)
     arr = m.arrays[0]
     _, wav = read_wav(arr.wav_path, units=m.units)
-    with replay_manifest_live(flight, tmp_path, speed=2.0) as replay:
+    with replay_manifest_live(flight, tmp_path, speed=2.0, feeders_in_process=feeders_in_process) as replay:
         assert replay.units == "pascal"
         with SiteCapture(replay.site, sample_rate_hz=m.sample_rate_hz, stall_timeout_s=0.3) as cap:
             replay.start()
