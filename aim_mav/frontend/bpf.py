@@ -229,6 +229,16 @@ def estimate_bpf(
     harmonic of the shaft rate, and the BPF is its n-th harmonic, so the candidate that
     puts the strong odd shaft harmonics (e.g. 3 f_shaft on a 2-blade prop) on its comb wins
     over one of those lines taken as a BPF.
+
+    Two policies for choosing the fundamental among the candidates. With a drone profile
+    (``n_blades`` given) the search band is the profile's flight band, where the rotor
+    comb is the only comb: all ``n_harmonics`` score and a shaft line is promoted to its
+    double (up to twice) when its odd harmonics are weak. Without one (the generic band,
+    e.g. a motor on a bench), motor whine and PWM lines compete: the comb rules of the
+    module docstring apply (``comb_low_harmonics``, ``comb_min_lines``, ``max_promotions``).
+    The profile policy is the one the tracker was tuned with; the comb rules moved the
+    paper mode's raw per-window fixes from 3.6 to 5.7 m on the 10 m square, so they are kept
+    to the generic band.
     """
     lo, hi = search_hz
     nh = config.n_harmonics
@@ -242,16 +252,6 @@ def estimate_bpf(
     if len(cands) == 0:
         return BpfEstimate(float("nan"))
     cands = np.sort(np.round(cands, 1))  # (repeats score alike; sorted: ties go to the lowest f0)
-    zk = _harmonic_z(peaks, cands, nh, config.max_freq_hz)
-    scores = zk[:, : config.comb_low_harmonics].sum(axis=1)
-    comb = (zk[:, : config.comb_low_harmonics] > 0).sum(axis=1) >= config.comb_min_lines
-    if not comb.any():
-        return BpfEstimate(float("nan"))
-    if n_blades is not None and n_blades > 1:
-        shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
-        scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
-    i = int(np.argmax(np.where(comb, scores, -np.inf)))
-    f0 = float(cands[i])
     memo: dict[float, tuple[float, np.ndarray, np.ndarray]] = {}
 
     def sal(f: float) -> tuple[float, np.ndarray, np.ndarray]:
@@ -259,6 +259,73 @@ def estimate_bpf(
             memo[f] = _salience(peaks, f, nh, config.max_freq_hz)
         return memo[f]
 
+    choose = _f0_profile if n_blades is not None else _f0_generic
+    f0 = choose(peaks, cands, hi=hi, config=config, previous_hz=previous_hz, n_blades=n_blades, sal=sal)
+    if f0 is None:
+        return BpfEstimate(float("nan"))
+    s, idx, z = sal(f0)
+    have = idx >= 0
+    if not have.any():
+        return BpfEstimate(float("nan"))
+    kk = np.arange(1, nh + 1)[have]
+    fk = peaks.freq_hz[idx[have]]
+    amp = np.sqrt(peaks.power[idx[have]])
+    bpf = float(np.sum(amp * fk / kk) / np.sum(amp))
+    families = _split_families(peaks, bpf, config)
+    quality = min(max(int(have.sum()) / nh, 0.0), 1.0) * min(max(float(z.max()) / 30.0, 0.0), 1.0)
+    if families is None:
+        lvl = 10 * np.log10(np.sum(peaks.power[idx[have]]) + 1e-300)
+        return BpfEstimate(bpf, (bpf,), (float(lvl),), quality)
+    (fa, la), (fb, lb) = families
+    bpf = float((fa * 10 ** (la / 20) + fb * 10 ** (lb / 20)) / (10 ** (la / 20) + 10 ** (lb / 20)))
+    return BpfEstimate(bpf, (fa, fb), (la, lb), quality)
+
+
+def _f0_profile(peaks: Peaks, cands: np.ndarray, *, hi: float, config: BpfConfig, previous_hz: float | None,
+                n_blades: int | None, sal) -> float:
+    """The fundamental in a drone profile's band: whole-comb salience, shaft-line promotion, continuity."""
+    nh = config.n_harmonics
+    scores = _salience_many(peaks, cands, nh, config.max_freq_hz)
+    if n_blades is not None and n_blades > 1:
+        shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
+        scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
+    f0 = float(cands[int(np.argmax(scores))])
+    # octave guard (i): promote a shaft line (no odd harmonics) to its double
+    for _ in range(2):
+        s, idx, z = sal(f0)
+        pw = np.where(idx >= 0, peaks.power[np.maximum(idx, 0)], 0.0)
+        odd = pw[2::2].sum()    # k = 3, 5, 7
+        even = pw[1::2].sum()   # k = 2, 4, 6, 8
+        if even > 0 and odd < config.odd_ratio * even and 2 * f0 <= hi * 1.02:
+            f0 = 2 * f0
+        else:
+            break
+    # octave guard (ii): continuity with the previous BPF
+    if previous_hz is not None and np.isfinite(previous_hz):
+        ratio = f0 / previous_hz
+        if abs(ratio - 0.5) < 0.05 or abs(ratio - 2.0) < 0.1 or abs(ratio - 1 / 3) < 0.03:
+            near = np.abs(cands / previous_hz - 1.0) < 0.06
+            if near.any():
+                j = np.nonzero(near)[0][np.argmax(scores[near])]
+                if scores[j] >= config.continuity_ratio * sal(f0)[0]:
+                    f0 = float(cands[j])
+    return f0
+
+
+def _f0_generic(peaks: Peaks, cands: np.ndarray, *, hi: float, config: BpfConfig, previous_hz: float | None,
+                n_blades: int | None, sal) -> float | None:
+    """The fundamental by the comb rules (no profile): None when no candidate is a comb."""
+    nh = config.n_harmonics
+    zk = _harmonic_z(peaks, cands, nh, config.max_freq_hz)
+    scores = zk[:, : config.comb_low_harmonics].sum(axis=1)
+    comb = (zk[:, : config.comb_low_harmonics] > 0).sum(axis=1) >= config.comb_min_lines
+    if not comb.any():
+        return None
+    if n_blades is not None and n_blades > 1:
+        shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
+        scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
+    i = int(np.argmax(np.where(comb, scores, -np.inf)))
+    f0 = float(cands[i])
     # octave guard (i): a candidate with no line of its own (k = 1) and no odd harmonic is
     # only a sub-harmonic of its double's comb; then promote a shaft line (no odd harmonics
     # >= 3) once to its double
@@ -297,22 +364,7 @@ def estimate_bpf(
                     keep = trk >= own
                 if keep:
                     f0 = float(cands[j])
-    s, idx, z = sal(f0)
-    have = idx >= 0
-    if not have.any():
-        return BpfEstimate(float("nan"))
-    kk = np.arange(1, nh + 1)[have]
-    fk = peaks.freq_hz[idx[have]]
-    amp = np.sqrt(peaks.power[idx[have]])
-    bpf = float(np.sum(amp * fk / kk) / np.sum(amp))
-    families = _split_families(peaks, bpf, config)
-    quality = min(max(int(have.sum()) / nh, 0.0), 1.0) * min(max(float(z.max()) / 30.0, 0.0), 1.0)
-    if families is None:
-        lvl = 10 * np.log10(np.sum(peaks.power[idx[have]]) + 1e-300)
-        return BpfEstimate(bpf, (bpf,), (float(lvl),), quality)
-    (fa, la), (fb, lb) = families
-    bpf = float((fa * 10 ** (la / 20) + fb * 10 ** (lb / 20)) / (10 ** (la / 20) + 10 ** (lb / 20)))
-    return BpfEstimate(bpf, (fa, fb), (la, lb), quality)
+    return f0
 
 
 def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
