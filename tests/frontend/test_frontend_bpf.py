@@ -9,6 +9,17 @@ from aim_mav.frontend import BpfAnalyzer, BpfConfig, iter_frames
 FS = 48000
 
 
+def _comb_peaks(rng, f0_hz: float, levels_db: dict[int, float], *, pad_factor: int):
+    """Peaks of 0.1 s of a harmonic comb (harmonic k at levels_db[k] dB) over a faint noise floor."""
+    from aim_mav.frontend import bpf_spectrum, find_peaks
+
+    t = np.arange(4800) / FS
+    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * f0_hz * k * t + k) for k, lv in levels_db.items())
+    x = x + 1e-3 * rng.standard_normal(len(t))
+    p, bin_hz = bpf_spectrum(x, FS, pad_factor=pad_factor)
+    return find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+
+
 def _mono(rng, rotors, *, duration_s=1.0, snr_db=None, **kw):
     x = synth.render(rng, np.zeros((1, 3)), np.array([1.0, 0, 0]), fs=FS, duration_s=duration_s, rotors=rotors,
                      ambient_db=None, self_noise_db=None, broadband_db=-40.0, **kw)[0]
@@ -109,14 +120,9 @@ def test_single_family_at_10db_snr_is_not_split(rng):
 def test_continuity_keeps_the_track_when_the_odd_harmonics_vanish(rng):
     # a 240 Hz BPF whose odd harmonics are 30 dB down looks like a shaft line of 480 Hz:
     # alone, octave guard (i) promotes it; with the previous BPF at 241 Hz continuity wins
-    from aim_mav.frontend import bpf_spectrum, estimate_bpf, find_peaks
+    from aim_mav.frontend import estimate_bpf
 
-    t = np.arange(4800) / FS
-    levels = {1: 0, 2: -3, 3: -30, 4: -6, 5: -30, 6: -9, 7: -30, 8: -12}
-    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * 240 * k * t + k) for k, lv in levels.items())
-    x = x + 1e-3 * rng.standard_normal(len(t))
-    p, bin_hz = bpf_spectrum(x, FS, pad_factor=2)
-    peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+    peaks = _comb_peaks(rng, 240.0, {1: 0, 2: -3, 3: -30, 4: -6, 5: -30, 6: -9, 7: -30, 8: -12}, pad_factor=2)
     assert estimate_bpf(peaks, search_hz=(80, 1500)).bpf_hz == pytest.approx(480.0, abs=0.5)
     assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=241.0).bpf_hz == pytest.approx(240.0, abs=0.3)
 
@@ -156,14 +162,10 @@ def test_a_steeply_falling_comb_is_not_promoted_an_octave(rng):
 def test_continuity_keeps_a_2_blade_track_when_the_3rd_shaft_harmonic_is_strongest(rng):
     # shaft comb of 300 Hz whose 3rd line (900 Hz) is 2 dB above the BPF (600 Hz): alone the
     # window cannot tell a 2-blade BPF from a 3-blade one; the track at 601 Hz keeps 600 Hz
-    from aim_mav.frontend import bpf_spectrum, estimate_bpf, find_peaks
+    from aim_mav.frontend import estimate_bpf
 
-    t = np.arange(4800) / FS
     levels = {1: -20, 2: 0, 3: 2, 4: -8, 5: -10, 6: -6, 7: -14, 8: -10, 9: -12, 10: -16, 11: -18, 12: -14}
-    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * 300 * k * t + k) for k, lv in levels.items())
-    x = x + 1e-3 * rng.standard_normal(len(t))
-    p, bin_hz = bpf_spectrum(x, FS, pad_factor=1)
-    peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+    peaks = _comb_peaks(rng, 300.0, levels, pad_factor=1)
     assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=601.0).bpf_hz == pytest.approx(600.0, abs=0.5)
     assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=899.0).bpf_hz == pytest.approx(900.0, abs=0.5)
 
@@ -199,12 +201,7 @@ def test_motor_clips_generic_range_bpf_proportional_to_throttle(shared_data):
 def test_a_doubled_track_gives_way_to_a_stronger_fundamental(rng):
     # a 330 Hz comb with falling levels read while the track is at 2 x 330 Hz (an octave
     # error): the 330 Hz line is stronger than the track's 660 Hz line, so the track yields
-    from aim_mav.frontend import bpf_spectrum, estimate_bpf, find_peaks
+    from aim_mav.frontend import estimate_bpf
 
-    t = np.arange(4800) / FS
-    levels = {1: 0, 2: -2, 3: -5, 4: -7, 5: -9, 6: -11, 7: -13, 8: -15}
-    x = sum(10 ** (lv / 20) * np.sin(2 * np.pi * 330 * k * t + k) for k, lv in levels.items())
-    x = x + 1e-3 * rng.standard_normal(len(t))
-    p, bin_hz = bpf_spectrum(x, FS, pad_factor=1)
-    peaks = find_peaks(p, bin_hz, len(x), lo_hz=36, hi_hz=8000, snr_db=8)
+    peaks = _comb_peaks(rng, 330.0, {1: 0, 2: -2, 3: -5, 4: -7, 5: -9, 6: -11, 7: -13, 8: -15}, pad_factor=1)
     assert estimate_bpf(peaks, search_hz=(80, 1500), previous_hz=661.0).bpf_hz == pytest.approx(330.0, abs=0.5)
