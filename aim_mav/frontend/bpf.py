@@ -10,8 +10,13 @@ no benchmark figure by more than 0.1 % of the BPF).
 
 Fundamental. Candidates ``f0 = f_peak / k`` (k = 1..n_harmonics) inside the search band
 (the profile's ``bpf_range_hz``, or ``search_hz`` without a profile) are scored by the
-harmonic salience of their first ``comb_low_harmonics`` (4) harmonics, ``S(f0) = sum_k z_k``
-(z_k: dB above the floor of the strongest peak within tolerance of k f0). Physics: a
+harmonic salience ``S(f0) = sum_k z_k`` (z_k: dB above the floor of the strongest peak
+within tolerance of k f0). With a drone profile (its blade count known) the band holds
+only the rotor comb: all n_harmonics score, plus half the shaft comb's salience, a shaft
+line is promoted to its double when its odd harmonics are weak (up to twice) and guard
+(ii) below keeps the track at 2, 1/2 or 1/3 of it (:func:`estimate_bpf`). Without a
+profile (the generic band: a motor on a bench, an unknown drone) the comb rules that
+follow apply; the salience then counts the first ``comb_low_harmonics`` (4). Physics: a
 propeller's sound is a comb of its shaft rate whose levels fall with the harmonic number,
 so its evidence is in the first few BPF harmonics, while the upper band is crowded with
 motor and ESC lines (commutation whine at pole pairs x shaft rate, PWM lines at kHz). With
@@ -21,7 +26,7 @@ a candidate needs at least ``comb_min_lines`` (2) lines among those first harmon
 tone (whine, PWM line, a resonance), however strong, is not a rotor's comb; a window with
 no comb gives no BPF (NaN) rather than the frequency of a tone.
 
-Octave guards: (i) ties go to the lowest f0, so a candidate with no line of its own (k = 1)
+Octave guards of the generic band: (i) ties go to the lowest f0, so a candidate with no line of its own (k = 1)
 and no odd harmonic (only its double's comb) is replaced by its double; then the shaft
 line (f_BPF / n, often strong) and its sub-comb: f0 is promoted to 2 f0, once (n = 2, the
 octave), when the odd harmonics >= 3 of f0 carry less than ``odd_ratio`` of the power of
@@ -59,9 +64,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft as sfft
 
+from aim_mav.numeric import median_small
 from aim_mav.records import BpfEstimate
 
-__all__ = ["BpfConfig", "BpfAnalyzer", "bpf_spectrum", "estimate_bpf", "find_peaks"]
+__all__ = ["BpfConfig", "BpfAnalyzer", "bpf_spectrum", "estimate_bpf", "find_peaks", "fundamental_candidates",
+           "harmonic_salience"]
 
 
 @dataclass(frozen=True)
@@ -167,12 +174,24 @@ def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_
     )
 
 
+def _tolerance_hz(peaks: Peaks, f_hz):
+    """How far a peak may sit from a harmonic target and still match it: 0.35 of the main
+    lobe's half-width, or 1.2 % of the target (rpm wander grows with the harmonic)."""
+    return np.maximum(0.35 * peaks.lobe_hz, 0.012 * f_hz)
+
+
+def fundamental_candidates(peaks_hz: np.ndarray, search_hz: tuple[float, float], n_harmonics: int) -> np.ndarray:
+    """Candidate fundamentals ``f_peak / k`` (k = 1..n_harmonics) inside ``search_hz``."""
+    cands = (np.asarray(peaks_hz)[:, None] / np.arange(1, n_harmonics + 1)[None, :]).ravel()
+    return cands[(cands >= search_hz[0]) & (cands <= search_hz[1])]
+
+
 def _harmonic_z(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
     """z_k (dB above the floor of the strongest peak matching k f0, 0: none) [shape=(n_candidates, n_harm)]."""
     if len(peaks.freq_hz) == 0 or len(f0) == 0:
         return np.zeros((len(f0), n_harm))
     target = f0[:, None] * np.arange(1, n_harm + 1)[None, :]
-    tol = np.maximum(0.35 * peaks.lobe_hz, 0.012 * target)
+    tol = _tolerance_hz(peaks, target)
     # peaks are in frequency order: each window is a run [first, last) of them
     first = np.searchsorted(peaks.freq_hz, target - tol, "left")
     last = np.searchsorted(peaks.freq_hz, target + tol, "right")
@@ -184,15 +203,14 @@ def _harmonic_z(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.
     return np.where(target <= max_hz, z, 0.0)
 
 
-def _salience_many(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
-    """S(f0) for many candidates at once [shape=(n_candidates,)]."""
+def harmonic_salience(peaks: Peaks, f0: np.ndarray, n_harm: int, max_hz: float) -> np.ndarray:
+    """The harmonic salience S(f0) = sum_k z_k of many candidates at once [shape=(n_candidates,)]."""
     return _harmonic_z(peaks, f0, n_harm, max_hz).sum(axis=1)
 
 
 def _line_power(peaks: Peaks, f: float) -> float:
     """Power of the strongest peak within the harmonic tolerance of f (0: none)."""
-    tol = max(0.35 * peaks.lobe_hz, 0.012 * f)
-    m = np.abs(peaks.freq_hz - f) <= tol
+    m = np.abs(peaks.freq_hz - f) <= _tolerance_hz(peaks, f)
     return float(peaks.power[m].max()) if m.any() else 0.0
 
 
@@ -200,7 +218,7 @@ def _salience(peaks: Peaks, f0: float, n_harm: int, max_hz: float) -> tuple[floa
     """S(f0) and, per harmonic k = 1..K, the matched peak index (-1: none) and its dB."""
     kk = np.arange(1, n_harm + 1)
     target = kk * f0
-    tol = np.maximum(0.35 * peaks.lobe_hz, 0.012 * target)
+    tol = _tolerance_hz(peaks, target)
     idx = np.full(n_harm, -1)
     z = np.zeros(n_harm)
     if len(peaks.freq_hz) == 0:
@@ -245,8 +263,7 @@ def estimate_bpf(
     if len(peaks.freq_hz) == 0:
         return BpfEstimate(float("nan"))
     strongest = np.argsort(peaks.snr_db)[::-1][:8]
-    cands = (peaks.freq_hz[strongest][:, None] / np.arange(1, nh + 1)[None, :]).ravel()
-    cands = cands[(cands >= lo) & (cands <= hi)]
+    cands = fundamental_candidates(peaks.freq_hz[strongest], search_hz, nh)
     if previous_hz is not None and lo <= previous_hz <= hi:
         cands = np.append(cands, previous_hz)
     if len(cands) == 0:
@@ -259,8 +276,10 @@ def estimate_bpf(
             memo[f] = _salience(peaks, f, nh, config.max_freq_hz)
         return memo[f]
 
-    choose = _f0_profile if n_blades is not None else _f0_generic
-    f0 = choose(peaks, cands, hi=hi, config=config, previous_hz=previous_hz, n_blades=n_blades, sal=sal)
+    if n_blades is not None:
+        f0 = _f0_profile(peaks, cands, hi=hi, config=config, previous_hz=previous_hz, n_blades=n_blades, sal=sal)
+    else:
+        f0 = _f0_generic(peaks, cands, hi=hi, config=config, previous_hz=previous_hz, sal=sal)
     if f0 is None:
         return BpfEstimate(float("nan"))
     s, idx, z = sal(f0)
@@ -282,12 +301,12 @@ def estimate_bpf(
 
 
 def _f0_profile(peaks: Peaks, cands: np.ndarray, *, hi: float, config: BpfConfig, previous_hz: float | None,
-                n_blades: int | None, sal) -> float:
+                n_blades: int, sal) -> float:
     """The fundamental in a drone profile's band: whole-comb salience, shaft-line promotion, continuity."""
     nh = config.n_harmonics
-    scores = _salience_many(peaks, cands, nh, config.max_freq_hz)
-    if n_blades is not None and n_blades > 1:
-        shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
+    scores = harmonic_salience(peaks, cands, nh, config.max_freq_hz)
+    if n_blades > 1:
+        shaft = harmonic_salience(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
         scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
     f0 = float(cands[int(np.argmax(scores))])
     # octave guard (i): promote a shaft line (no odd harmonics) to its double
@@ -313,17 +332,13 @@ def _f0_profile(peaks: Peaks, cands: np.ndarray, *, hi: float, config: BpfConfig
 
 
 def _f0_generic(peaks: Peaks, cands: np.ndarray, *, hi: float, config: BpfConfig, previous_hz: float | None,
-                n_blades: int | None, sal) -> float | None:
-    """The fundamental by the comb rules (no profile): None when no candidate is a comb."""
-    nh = config.n_harmonics
-    zk = _harmonic_z(peaks, cands, nh, config.max_freq_hz)
+                sal) -> float | None:
+    """The fundamental by the comb rules (no profile, so no blade count): None when no candidate is a comb."""
+    zk = _harmonic_z(peaks, cands, config.n_harmonics, config.max_freq_hz)
     scores = zk[:, : config.comb_low_harmonics].sum(axis=1)
     comb = (zk[:, : config.comb_low_harmonics] > 0).sum(axis=1) >= config.comb_min_lines
     if not comb.any():
         return None
-    if n_blades is not None and n_blades > 1:
-        shaft = _salience_many(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
-        scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
     i = int(np.argmax(np.where(comb, scores, -np.inf)))
     f0 = float(cands[i])
     # octave guard (i): a candidate with no line of its own (k = 1) and no odd harmonic is
@@ -398,13 +413,6 @@ def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[np.ndarray
     return f_lo[ok], f_hi[ok], a_lo[ok], a_hi[ok]
 
 
-def _median(a: np.ndarray) -> float:
-    """np.median of a short 1-d array, without its per-call overhead."""
-    a = np.sort(a)
-    m = len(a) // 2
-    return float(a[m]) if len(a) % 2 else 0.5 * float(a[m - 1] + a[m])
-
-
 def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """Two families near f0, or None (see the module docstring).
 
@@ -421,7 +429,7 @@ def _split_families(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[tuple[f
     if len(lows) < 2:
         return None
     lows_a, highs_a, wl_a, wh_a = lows, highs, wl, wh
-    med_l, med_h = _median(lows_a), _median(highs_a)
+    med_l, med_h = median_small(lows_a), median_small(highs_a)
     agree = (np.abs(lows_a - med_l) <= config.split_tolerance_hz) & (np.abs(highs_a - med_h) <= config.split_tolerance_hz)
     if agree.sum() < 2:
         return None

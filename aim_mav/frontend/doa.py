@@ -393,19 +393,16 @@ class EchoCanceller:
         b = rho * (1 - np.sqrt(1 - 4 * big_r)) / (2 * np.maximum(big_r, 1e-12))
         if info is not None:
             info.extend((lag[:, e], b[:, e]) for e in range(self.n_echo))
-        live_m, live_e = np.nonzero(b > 0)
-        if len(live_m) == 0:  # no echo found: the input as it is
+        if not (b > 0).any():  # no echo found: the input as it is
             return x
-        # y = x prod_i (1 - b_i exp(-j w T_i)); phases <= ~1e3 rad: float32 error ~1e-4 rad
-        ph = np.multiply.outer(lag[live_m, live_e].astype(np.float32), self.w_apply)
+        # y = x prod_i (1 - b_i exp(-j w T_i)) (b_i = 0: a factor of exactly 1);
+        # phases <= ~1e3 rad: float32 error ~1e-4 rad
+        ph = np.multiply.outer(lag.astype(np.float32), self.w_apply)   # (n_mics, n_echo, n_bins)
         fac = np.empty(ph.shape, np.complex64)
-        bb = b[live_m, live_e, None].astype(np.float32)
+        bb = b[:, :, None].astype(np.float32)
         fac.real = 1.0 - bb * np.cos(ph)
         fac.imag = bb * np.sin(ph)
-        for e in range(self.n_echo):
-            sel = live_e == e
-            if sel.any():
-                xa[live_m[sel]] *= fac[sel]
+        xa *= fac.prod(axis=1)
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
 
 

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 import scipy.fft as sfft
 
-from aim_mav.frontend.bpf import BpfConfig, _salience_many, find_peaks
+from aim_mav.frontend.bpf import BpfConfig, find_peaks, fundamental_candidates, harmonic_salience
 
 __all__ = ["BpfCheck", "ClipBpf", "clip_bpf", "G_M_S2"]
 
@@ -95,11 +95,10 @@ def clip_bpf(x: np.ndarray, fs: float, *, search_hz: tuple[float, float], flight
     nh = config.n_harmonics
     top = min(config.max_freq_hz, 0.45 * fs, (nh + 0.5) * hi)
     peaks = find_peaks(p, bin_hz, n, lo_hz=0.45 * lo, hi_hz=top, snr_db=config.peak_snr_db)
-    cands = (peaks.freq_hz[:, None] / np.arange(1, nh + 1)[None, :]).ravel()
-    cands = cands[(cands >= lo) & (cands <= hi)]
+    cands = fundamental_candidates(peaks.freq_hz, search_hz, nh)
     if len(cands) == 0:
         return ClipBpf(float("nan"), 0.0)
-    score = _salience_many(peaks, cands, nh, config.max_freq_hz)
+    score = harmonic_salience(peaks, cands, nh, config.max_freq_hz)
     inside = (cands >= flight_hz[0]) & (cands <= flight_hz[1])
     best = float(score.max())
     if not inside.any() or best <= 0:

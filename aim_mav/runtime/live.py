@@ -66,20 +66,18 @@ class RunStats:
     @property
     def headroom(self) -> float:
         """Audio seconds per second of processing (front end + tracker + bridge) of one window."""
-        if not self.processing_s or self.updates == 0:
-            return float("nan")
-        hop = self.audio_s / max(self.updates, 1)
-        return hop / float(np.median(self.processing_s))
-
+        return self._headroom(self.processing_s)
 
     @property
     def cpu_headroom(self) -> float:
         """Audio seconds per CPU second of the processing thread for one window (its median):
         what :attr:`headroom` would be without the other threads' share of the cores and the GIL."""
-        if not self.processing_cpu_s or self.updates == 0:
+        return self._headroom(self.processing_cpu_s)
+
+    def _headroom(self, per_window_s: deque[float]) -> float:
+        if not per_window_s or self.updates == 0:
             return float("nan")
-        hop = self.audio_s / max(self.updates, 1)
-        return hop / max(float(np.median(self.processing_cpu_s)), 1e-9)
+        return (self.audio_s / self.updates) / max(float(np.median(per_window_s)), 1e-9)
 
 
 def latency_histogram(latencies_s: Sequence[float], *, width: int = 40) -> list[str]:
@@ -202,11 +200,10 @@ class LiveRunner:
 
     def run(self, *, duration_s: float | None = None, ready_timeout_s: float = 10.0) -> RunStats:
         from aim_mav.audio.live import CaptureGap, CaptureWindow, SiteCapture
+        from aim_mav.blas import single_threaded_blas
         from aim_mav.frontend import FrontEnd
         from aim_mav.mavlink import Bridge, OutputSpec
         from aim_mav.tracking import Aids, Tracker
-
-        from aim_mav.blas import single_threaded_blas
 
         single_threaded_blas()
         site, st = self.site, self.stats
@@ -304,5 +301,3 @@ class LiveRunner:
         state = "tracking" if st.sent else ("waiting" if st.estimates == 0 else "holding")
         return (f"t={t_s:7.1f} s  {state:<8}  sent {st.sent:6d}  latency {lat:5.1f} ms  "
                 f"overflows {overflows}  gaps {sum(st.gaps.values())}  events {len(tracks.events)}")
-
-

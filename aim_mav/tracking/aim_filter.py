@@ -49,6 +49,10 @@ from filterpy.kalman import ExtendedKalmanFilter
 __all__ = ["AimFilter"]
 
 
+_DIRECT = np.ones(3)                    # the drone itself
+_MIRROR = np.array([1.0, 1.0, -1.0])    # its image in a horizontal mirror
+
+
 class AimFilter:
     """Wraps a filterpy EKF with the measurement functions above."""
 
@@ -137,17 +141,8 @@ class AimFilter:
     def bearing_terms(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray, dt_i_s: float,
                       sigma_xy: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(z [2x1], h(x) [2x1], H [2x6], R [2x2]) of one bearing (see the module docstring)."""
-        p, v = self.position, self.velocity
-        d = rotation.T @ (p + v * dt_i_s - centre_m)
-        r = max(float(np.linalg.norm(d)), 0.05)
-        u = d / r
-        j = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]      # d u_xy / d p
-        h = np.zeros((2, self.n))
-        h[:, :3] = j
-        h[:, 3:6] = dt_i_s * j
-        z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
-        rr = np.eye(2) * sigma_xy**2
-        return z, u[:2].reshape(2, 1), h, rr
+        z, hx, h, rr, _ = self._point_bearing(centre_m, rotation, u_meas_array, dt_i_s, sigma_xy, _DIRECT, 0.0)
+        return z, hx, h, rr
 
     def image_bearing_terms(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray,
                             dt_i_s: float, sigma_xy: float, mirror_z_m: float | None = None
@@ -157,28 +152,32 @@ class AimFilter:
         ``M = diag(1, 1, -1)``, so ``d = R_i^T (M (p + v dt_i) + (0, 0, 2 z_m) - c_i)`` and the
         Jacobian is the direct path's times M; with the mirror state (``mirror_z_m`` None) also
         d/dz_m = 2 x the direct path's z column."""
-        if mirror_z_m is None:
+        with_state = mirror_z_m is None
+        if with_state:
             mirror_z_m = float(self.ekf.x[self.i_mirror, 0])
-            with_state = True
-        else:
-            with_state = False
-        p, v = self.position, self.velocity
-        m = np.array([1.0, 1.0, -1.0])
-        q = m * (p + v * dt_i_s)
-        q[2] += 2.0 * mirror_z_m
+        z, hx, h, rr, j0 = self._point_bearing(centre_m, rotation, u_meas_array, dt_i_s, sigma_xy, _MIRROR,
+                                               2.0 * mirror_z_m)
+        if with_state:
+            h[:, self.i_mirror] = 2.0 * j0[:, 2]
+        return z, hx, h, rr
+
+    def _point_bearing(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray, dt_i_s: float,
+                       sigma_xy: float, m: np.ndarray, z_offset_m: float) -> tuple:
+        """Bearing terms of the point ``m * (p + v dt_i) + (0, 0, z_offset)`` (m: +-1 per axis),
+        plus the unmirrored Jacobian d u_xy / d q."""
+        q = m * (self.position + self.velocity * dt_i_s)
+        q[2] += z_offset_m
         d = rotation.T @ (q - centre_m)
         r = max(float(np.linalg.norm(d)), 0.05)
         u = d / r
-        j0 = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]
+        j0 = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]      # d u_xy / d q
         j = j0 * m[None, :]
         h = np.zeros((2, self.n))
         h[:, :3] = j
         h[:, 3:6] = dt_i_s * j
-        if with_state:
-            h[:, self.i_mirror] = 2.0 * j0[:, 2]
         z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
         rr = np.eye(2) * sigma_xy**2
-        return z, u[:2].reshape(2, 1), h, rr
+        return z, u[:2].reshape(2, 1), h, rr, j0
 
     def azimuth_terms(self, centre_m: np.ndarray, rotation: np.ndarray, azimuth_rad: float, dt_i_s: float,
                       sigma_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from aim_mav.numeric import median_small
 from aim_mav.tracking.geometry import tangent_basis
 from aim_mav.tracking.iqr import iqr_inliers, wrap_pi
 
@@ -162,7 +163,7 @@ class DoaHistory:
             outlier_frac=float(1.0 - nk / nk0),
             mean_quality=float(self.q[idx].sum()) / nq,
             mean_sharpness=float(sh.sum()) / sh.size if sh.size else float("nan"),
-            median_level_db=_median_small(lev),
+            median_level_db=median_small(lev),
             smoothed_unit=ut / np.linalg.norm(ut),
             rate_az_rad_s=float(abs(sl_az) * cos_m),
             chi2_az=float((sl_az / se_az) ** 2),
@@ -187,13 +188,3 @@ class DoaHistory:
         span_el = max(emax - emin, 2.0 * min_el)
         return (dmin - widen * span_az <= d <= dmax + widen * span_az) and (
             emin - widen * span_el <= el <= emax + widen * span_el)
-
-
-def _median_small(x: np.ndarray) -> float:
-    """Median of a short array (nan if empty) without numpy's nan-checking overhead."""
-    n = x.size
-    if n == 0:
-        return float("nan")
-    s = np.sort(x)
-    h = n // 2
-    return float(s[h]) if n % 2 else 0.5 * float(s[h - 1] + s[h])

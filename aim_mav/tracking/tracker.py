@@ -357,7 +357,6 @@ class Tracker:
         self._still_since: float | None = None
         self._still_at = np.zeros(3)
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
-        self._ceiling_z: float | None = None
         self._lev_res = 0.0               # running level innovation of the LoS arrays (dB)
         self._img_used = False
         self._img_t = -math.inf           # last accepted ceiling-image bearing
@@ -1184,12 +1183,10 @@ class Tracker:
         if len(self._ceil_samples) >= cfg.ceiling_min_samples:
             a = np.asarray(self._ceil_samples)
             med = float(np.median(a))
-            if float(np.median(np.abs(a - med))) < cfg.ceiling_max_mad_m:
-                self._ceiling_z = med
-                if f.mirror_z is None:
-                    f.init_mirror(med, cfg.ceiling_init_sigma_m)
-                    if self._alt is not None and self._alt.mirror_z is None:
-                        self._alt.init_mirror(med, cfg.ceiling_init_sigma_m)
+            if float(np.median(np.abs(a - med))) < cfg.ceiling_max_mad_m:  # (f has no mirror yet: see above)
+                f.init_mirror(med, cfg.ceiling_init_sigma_m)
+                if self._alt is not None and self._alt.mirror_z is None:
+                    self._alt.init_mirror(med, cfg.ceiling_init_sigma_m)
 
     def _ceiling_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, quality: float, dt_i: float) -> bool:
         """A full bearing update on the ceiling image of the filter's position (gated), once

@@ -86,16 +86,22 @@ def test_crazyflie_median_bpf_within_half_a_percent_of_whole_clip_fit(shared_dat
     assert abs(np.nanmedian(v) / ref - 1.0) < 0.005
 
 
-@pytest.mark.filterwarnings("ignore::scipy.io.wavfile.WavFileWarning")
-def test_motor_clips_bpf_proportional_to_throttle_without_octave_jumps(shared_data):
-    # search band from the motor's rating: 1300 KV on 3S -> <= 240 rev/s -> BPF <= 480 Hz
+def _throttle_ratios(shared_data, **kw) -> tuple[np.ndarray, np.ndarray]:
+    """Per motor clip: median BPF over k x throttle (k: the median BPF per % throttle), and
+    the share of its windows that give a BPF."""
     rows = []
     for f in sorted((shared_data / "motor_throttle_clips").glob("*.wav")):
         thr = int(f.stem.split("_")[-2].rstrip("pct"))
-        _, v = _clip(f, search_hz=(40.0, 480.0))
-        rows.append((thr, np.nanmedian(v)))
-    k = np.median([b / t for t, b in rows])
-    ratios = np.array([b / (k * t) for t, b in rows])
+        _, v = _clip(f, **kw)
+        rows.append((thr, np.nanmedian(v), np.mean(np.isfinite(v))))
+    k = np.median([b / t for t, b, _ in rows])
+    return np.array([b / (k * t) for t, b, _ in rows]), np.array([s for _, _, s in rows])
+
+
+@pytest.mark.filterwarnings("ignore::scipy.io.wavfile.WavFileWarning")
+def test_motor_clips_bpf_proportional_to_throttle_without_octave_jumps(shared_data):
+    # search band from the motor's rating: 1300 KV on 3S -> <= 240 rev/s -> BPF <= 480 Hz
+    ratios, _ = _throttle_ratios(shared_data, search_hz=(40.0, 480.0))
     assert np.all((ratios > 0.75) & (ratios < 1.33)), ratios
 
 
@@ -187,14 +193,8 @@ def test_crazyflie_generic_range_median_bpf_within_half_a_percent(shared_data, c
 def test_motor_clips_generic_range_bpf_proportional_to_throttle(shared_data):
     # no rating: 80-1500 Hz holds the 20-30 % clips' motor whine (~0.8-0.95 kHz) and the
     # analysis reaches their PWM lines (~7.7 kHz); the BPF must still follow the throttle
-    rows = []
-    for f in sorted((shared_data / "motor_throttle_clips").glob("*.wav")):
-        thr = int(f.stem.split("_")[-2].rstrip("pct"))
-        _, v = _clip(f)
-        assert np.mean(np.isfinite(v)) > 0.6
-        rows.append((thr, np.nanmedian(v)))
-    k = np.median([b / t for t, b in rows])
-    ratios = np.array([b / (k * t) for t, b in rows])
+    ratios, with_bpf = _throttle_ratios(shared_data)
+    assert np.all(with_bpf > 0.6), with_bpf
     assert np.all((ratios > 0.75) & (ratios < 1.33)), ratios
 
 
