@@ -59,6 +59,7 @@ then the amplitude-weighted mean over the split harmonics.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -216,20 +217,17 @@ def _line_power(peaks: Peaks, f: float) -> float:
 
 def _salience(peaks: Peaks, f0: float, n_harm: int, max_hz: float) -> tuple[float, np.ndarray, np.ndarray]:
     """S(f0) and, per harmonic k = 1..K, the matched peak index (-1: none) and its dB."""
-    kk = np.arange(1, n_harm + 1)
-    target = kk * f0
-    tol = _tolerance_hz(peaks, target)
-    idx = np.full(n_harm, -1)
-    z = np.zeros(n_harm)
     if len(peaks.freq_hz) == 0:
-        return 0.0, idx, z
-    dist = np.abs(peaks.freq_hz[None, :] - target[:, None])
-    cand = np.where(dist <= tol[:, None], peaks.snr_db[None, :], -np.inf)
-    best = np.argmax(cand, axis=1)
-    has = np.isfinite(cand[kk - 1, best]) & (target <= max_hz)
-    idx[has] = best[has]
-    z[has] = cand[kk - 1, best][has]
-    return float(z.sum()), idx, z
+        return 0.0, np.full(n_harm, -1), np.zeros(n_harm)
+    rows = np.arange(n_harm)
+    target = (rows + 1.0) * f0
+    tol = _tolerance_hz(peaks, target)
+    cand = np.where(np.abs(peaks.freq_hz - target[:, None]) <= tol[:, None], peaks.snr_db, -np.inf)
+    best = cand.argmax(axis=1)
+    zb = cand[rows, best]
+    has = (zb > -np.inf) & (target <= max_hz)
+    z = np.where(has, zb, 0.0)
+    return float(z.sum()), np.where(has, best, -1), z
 
 
 def estimate_bpf(
@@ -262,7 +260,7 @@ def estimate_bpf(
     nh = config.n_harmonics
     if len(peaks.freq_hz) == 0:
         return BpfEstimate(float("nan"))
-    strongest = np.argsort(peaks.snr_db)[::-1][:8]
+    strongest = np.argsort(peaks.snr_db)[: -9 : -1]
     cands = fundamental_candidates(peaks.freq_hz[strongest], search_hz, nh)
     if previous_hz is not None and lo <= previous_hz <= hi:
         cands = np.append(cands, previous_hz)
@@ -287,13 +285,13 @@ def estimate_bpf(
     if not have.any():
         return BpfEstimate(float("nan"))
     kk = np.arange(1, nh + 1)[have]
-    fk = peaks.freq_hz[idx[have]]
-    amp = np.sqrt(peaks.power[idx[have]])
-    bpf = float(np.sum(amp * fk / kk) / np.sum(amp))
+    matched = idx[have]
+    amp = np.sqrt(peaks.power[matched])
+    bpf = float(np.dot(amp, peaks.freq_hz[matched] / kk) / amp.sum())
     families = _split_families(peaks, bpf, config)
     quality = min(max(int(have.sum()) / nh, 0.0), 1.0) * min(max(float(z.max()) / 30.0, 0.0), 1.0)
     if families is None:
-        lvl = 10 * np.log10(np.sum(peaks.power[idx[have]]) + 1e-300)
+        lvl = 10 * math.log10(float(peaks.power[matched].sum()) + 1e-300)
         return BpfEstimate(bpf, (bpf,), (float(lvl),), quality)
     (fa, la), (fb, lb) = families
     bpf = float((fa * 10 ** (la / 20) + fb * 10 ** (lb / 20)) / (10 ** (la / 20) + 10 ** (lb / 20)))
@@ -304,10 +302,13 @@ def _f0_profile(peaks: Peaks, cands: np.ndarray, *, hi: float, config: BpfConfig
                 n_blades: int, sal) -> float:
     """The fundamental in a drone profile's band: whole-comb salience, shaft-line promotion, continuity."""
     nh = config.n_harmonics
-    scores = harmonic_salience(peaks, cands, nh, config.max_freq_hz)
-    if n_blades > 1:
-        shaft = harmonic_salience(peaks, cands / n_blades, nh * n_blades, config.max_freq_hz)
+    if n_blades > 1:  # the BPF and the shaft combs in one pass (the BPF comb: its first nh columns)
+        zk = _harmonic_z(peaks, np.concatenate([cands, cands / n_blades]), nh * n_blades, config.max_freq_hz)
+        scores = zk[: len(cands), :nh].sum(axis=1)
+        shaft = zk[len(cands):].sum(axis=1)
         scores = scores + 0.5 * (shaft - scores)  # shaft comb minus the BPF comb it contains
+    else:
+        scores = harmonic_salience(peaks, cands, nh, config.max_freq_hz)
     f0 = float(cands[int(np.argmax(scores))])
     # octave guard (i): promote a shaft line (no odd harmonics) to its double
     for _ in range(2):
@@ -396,6 +397,11 @@ def _split_pairs(peaks: Peaks, f0: float, config: BpfConfig) -> tuple[np.ndarray
     kk = np.arange(1, config.n_harmonics + 1, dtype=float)
     kk = kk[kk * f0 <= config.max_freq_hz]
     half = np.minimum(config.max_split, 0.45 / kk) * kk * f0
+    # most windows hold one family: no harmonic window (slightly widened, so that the
+    # exact test below decides the edges) with two peaks in it, no split to look for
+    first = np.searchsorted(peaks.freq_hz, kk * f0 - 1.000001 * half, "left")
+    if not (np.searchsorted(peaks.freq_hz, kk * f0 + 1.000001 * half, "right") - first >= 2).any():
+        return empty, empty, empty, empty
     inside = np.abs(peaks.freq_hz[None, :] - (kk * f0)[:, None]) <= half[:, None]
     pw = np.where(inside, peaks.power[None, :], 0.0)
     order = np.argsort(pw, axis=1)

@@ -55,6 +55,7 @@ exp(-(residual / 0.25 sample)^2)``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -166,8 +167,8 @@ def ls_doa(
 
 
 def _angles(v: np.ndarray) -> tuple[float, float]:
-    r = float(np.hypot(v[0], v[1]))
-    return float(np.arctan2(v[1], v[0])), float(np.arccos(min(r, 1.0)))
+    x, y = float(v[0]), float(v[1])
+    return math.atan2(y, x), math.acos(min(math.hypot(x, y), 1.0))
 
 
 def doa_eq2(tau_31_s: float, tau_42_s: float, *, diagonal_m: float, speed_of_sound_m_s: float) -> tuple[float, float]:
@@ -185,13 +186,14 @@ def doa_eq2(tau_31_s: float, tau_42_s: float, *, diagonal_m: float, speed_of_sou
 
 
 def _fft_length(n: int) -> int:
-    """A fast FFT length >= n: 2^k or 3 * 2^k when within 10 % of scipy's next_fast_len.
+    """A fast FFT length >= n: 2^k, 3 * 2^k or 5 * 2^k when within 10 % of scipy's next_fast_len.
 
-    pocketfft's radix-2/3 kernels beat its radix-5 ones: 3072 points take ~20 % less
-    than 3000 for the same padded frame (measured, 6 channels, float32).
+    pocketfft's radix-2 kernels beat its radix-5 ones: 3072 points take ~20 % less than
+    3000, and 2560 (one radix-5 pass) ~20 % less than 2500, for the same padded 50 ms
+    frame (measured, 6 channels, float32).
     """
     fast = sfft.next_fast_len(n, real=True)
-    smooth = [m for m in (2 ** int(np.ceil(np.log2(n))), 3 * 2 ** int(np.ceil(np.log2(n / 3)))) if m >= n]
+    smooth = [m for m in (k * 2 ** int(np.ceil(np.log2(n / k))) for k in (1, 3, 5)) if m >= n]
     best = min(smooth)
     return best if best <= 1.1 * fast else fast
 
@@ -200,8 +202,8 @@ def _phat(c: np.ndarray, beta: float) -> np.ndarray:
     mag = np.abs(c)
     floor = 1e-12 * mag.max() + 1e-30  # (float32: 1e-300 would underflow)
     if beta == 1.0:
-        return c / (mag + floor)
-    return c / (mag + floor) ** beta
+        return c * (1.0 / (mag + floor))
+    return c * (1.0 / (mag + floor) ** beta)
 
 
 def lag_phasors(omega_rad_s: np.ndarray, sample_rate_hz: float, lmax: int) -> np.ndarray:
@@ -218,19 +220,27 @@ def gcc_table(c_hat: np.ndarray, phasors: np.ndarray) -> np.ndarray:
     return (c_hat @ phasors).real
 
 
-def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Parabolic peak of GCC tables at lags -lmax..lmax: (lag in samples, normalised height)."""
+def _lag_mask(lmax: int, max_lag: np.ndarray) -> np.ndarray:
+    """0 where a pair's lag is physically possible (|l| <= max_lag + 1), -inf elsewhere [shape=(n_pairs, 2 lmax + 1)]."""
     lags = np.arange(-lmax, lmax + 1, dtype=float)
-    allowed = np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0)
-    k = np.argmax(np.where(allowed, seg, -np.inf), axis=1)
-    k = np.minimum(np.maximum(k, 1), len(lags) - 2)
+    return np.where(np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0), 0.0, -np.inf).astype(np.float32)
+
+
+def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarray,
+                 mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Parabolic peak of GCC tables at lags -lmax..lmax: (lag in samples, normalised height).
+
+    ``mask``: :func:`_lag_mask` of ``max_lag`` when the caller has it precomputed.
+    """
+    k = np.argmax(seg + (_lag_mask(lmax, max_lag) if mask is None else mask), axis=1)
+    k = np.minimum(np.maximum(k, 1), seg.shape[1] - 2)
     rows = np.arange(len(k))
     y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
     den = y0 - 2 * y1 + y2
     delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
     delta = np.minimum(np.maximum(delta, -0.5), 0.5)
     height = (y1 - 0.25 * (y0 - y2) * delta) / np.maximum(norm, 1e-300)
-    return lags[k] + delta, height
+    return (k - lmax) + delta, height
 
 
 def gcc_phat(
@@ -330,11 +340,20 @@ class EchoCanceller:
             raise ConfigError(f"echo search band {search_hz} Hz holds {len(iss)} bins; needs >= {4 * smooth_bins}")
         self.apply = slice(int(ia[0]), int(ia[-1]) + 1)
         self.search = slice(int(iss[0]), int(iss[-1]) + 1)
-        self.w_apply = (2 * np.pi * fa / self.fs).astype(np.float32)  # rad per sample
+        # the echo filter's phasors exp(-j w_k T) over the apply bins k = k0 + a B + b, as the
+        # outer product exp(-j (k0 + a B) dw T) exp(-j b dw T): cos/sin of ~2 sqrt(n_bins)
+        # phases per echo, exact in float64, instead of one per bin
+        n_apply = len(ia)
+        self._block = int(np.ceil(np.sqrt(n_apply)))
+        n_blocks = int(np.ceil(n_apply / self._block))
+        dw = 2 * np.pi / self.nf  # rad per sample of delay, per bin
+        self._w_blocks = (ia[0] + self._block * np.arange(n_blocks)) * dw
+        self._w_within = np.arange(self._block) * dw
         self.smooth = int(smooth_bins)
         self.detect_sigma = 4.0
         self._pm1 = np.array([-1, 0, 1])
         self.exclude = max(2, int(np.ceil(self.fs / (search_hz[1] - search_hz[0]))))  # the peak's main lobe
+        self._lobe = np.arange(-self.exclude, self.exclude + 1)
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
@@ -356,7 +375,7 @@ class EchoCanceller:
         # one whitened autocorrelation per microphone; its n_echo largest peaks (each at
         # least `exclude` samples from a stronger one: the main lobe of the 1-12 kHz band)
         xs = xa[:, ss]
-        p = xs.real * xs.real + xs.imag * xs.imag
+        p = np.square(np.abs(xs))
         env = uniform_filter1d(p, self.smooth, axis=1, mode="nearest")
         np.divide(p, np.maximum(env, 1e-30, out=env), out=w_full[:, cols])
         r = sfft.irfft(w_full, self.nf, axis=-1)
@@ -364,28 +383,30 @@ class EchoCanceller:
         r0 = np.maximum(r[:, 0].astype(float), 1e-30)
         width = seg.shape[1]
         rows = np.arange(n_mics)[:, None]
+        # the n_echo peak lags first (each search excludes the main lobes of the stronger
+        # ones), then every peak's parabola and detection at once [shape=(n_mics, n_echo)]
+        ks = []
         search = seg
-        lags, rhos = [], []
         for e in range(self.n_echo):
             k = np.minimum(np.maximum(search.argmax(axis=1), 1), width - 2)
-            y0, y1, y2 = seg[rows, k[:, None] + self._pm1].astype(float).T
-            den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
-            delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
-            lag = self.l1 + k + delta
-            # rho: the peak over the zero-lag value. Detection: without an echo, rho ~ N(0,
-            # 1 / n_eff) with n_eff = 2 B (n - lag) / fs independent samples in the searched
-            # band B; its largest value over the searched lags reaches ~3.5 sigma, so only
-            # rho above detect_sigma counts
-            overlap = np.maximum(n - lag, 1.0)
-            rho = (y1 - 0.25 * (y0 - y2) * delta) / r0
-            rho = rho * (rho * np.sqrt(self.two_b_over_fs * overlap) > self.detect_sigma) * (n / overlap)
-            lags.append(lag)
-            rhos.append(np.maximum(rho, 0.0))
+            ks.append(k)
             if e + 1 < self.n_echo:  # the next echo: away from this one's main lobe
                 search = seg.copy() if e == 0 else search
-                cut = np.arange(-self.exclude, self.exclude + 1)[None, :] + k[:, None]
+                cut = self._lobe[None, :] + k[:, None]
                 search[rows, np.minimum(np.maximum(cut, 0), width - 1)] = -np.inf
-        lag, rho = np.stack(lags, axis=1), np.stack(rhos, axis=1)  # (n_mics, n_echo)
+        k = np.stack(ks, axis=1)
+        y0, y1, y2 = np.moveaxis(seg[rows[:, :, None], k[:, :, None] + self._pm1].astype(float), 2, 0)
+        den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
+        delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
+        lag = self.l1 + k + delta
+        # rho: the peak over the zero-lag value. Detection: without an echo, rho ~ N(0,
+        # 1 / n_eff) with n_eff = 2 B (n - lag) / fs independent samples in the searched
+        # band B; its largest value over the searched lags reaches ~3.5 sigma, so only
+        # rho above detect_sigma counts
+        overlap = np.maximum(n - lag, 1.0)
+        rho = (y1 - 0.25 * (y0 - y2) * delta) / r0[:, None]
+        rho = rho * (rho * np.sqrt(self.two_b_over_fs * overlap) > self.detect_sigma) * (n / overlap)
+        rho = np.maximum(rho, 0.0)
         # x = s + sum_i b_i s(t - T_i): r(0) = 1 + sum b^2 =: S and r(T_i) = b_i, so
         # rho_i = b_i / S; with R = sum rho^2, S = 1 + R S^2 gives S = (1 - sqrt(1 - 4R)) / 2R
         # (one echo: b = (1 - sqrt(1 - 4 rho^2)) / (2 rho))
@@ -395,14 +416,14 @@ class EchoCanceller:
             info.extend((lag[:, e], b[:, e]) for e in range(self.n_echo))
         if not (b > 0).any():  # no echo found: the input as it is
             return x
-        # y = x prod_i (1 - b_i exp(-j w T_i)) (b_i = 0: a factor of exactly 1);
-        # phases <= ~1e3 rad: float32 error ~1e-4 rad
-        ph = np.multiply.outer(lag.astype(np.float32), self.w_apply)   # (n_mics, n_echo, n_bins)
-        fac = np.empty(ph.shape, np.complex64)
-        bb = b[:, :, None].astype(np.float32)
-        fac.real = 1.0 - bb * np.cos(ph)
-        fac.imag = bb * np.sin(ph)
-        xa *= fac.prod(axis=1)
+        # y = x prod_i (1 - b_i exp(-j w T_i)) (b_i = 0: a factor of exactly 1)
+        za = np.exp(-1j * lag[:, :, None] * self._w_blocks).astype(np.complex64)
+        zb = (b[:, :, None] * np.exp(-1j * lag[:, :, None] * self._w_within)).astype(np.complex64)
+        bz = (za[:, :, :, None] * zb[:, :, None, :]).reshape(n_mics, self.n_echo, -1)[:, :, : xa.shape[1]]
+        fac = 1.0 - bz[:, 0]
+        for e in range(1, self.n_echo):
+            fac *= 1.0 - bz[:, e]
+        xa *= fac
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
 
 
@@ -436,7 +457,7 @@ class DoaEstimator:
             raise ConfigError(f"geometry {geometry.name}: two microphones at the same place")
         self.max_lag = self.dist_m / self.c * self.fs
         pad = 2 * int(np.ceil(self.max_lag.max())) + 4
-        self.n_fft = sfft.next_fast_len(max(config.fft_oversample, 1) * self.n_samples + pad, real=True)
+        self.n_fft = _fft_length(max(config.fft_oversample, 1) * self.n_samples + pad)
         self.window = np.hanning(self.n_samples + 2)[1:-1].astype(np.float32)
         f = np.fft.rfftfreq(self.n_fft, 1.0 / self.fs)
         lo, hi = config.band_hz
@@ -490,6 +511,10 @@ class DoaEstimator:
         ) if config.echo_cancel else None
         every = np.arange(len(self.pairs))
         self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
+        # all pairs live (the usual case): the lag mask and the stacked (coarse, fine) band
+        # weights of the one GCC-table product, precomputed
+        self._mask_all = _lag_mask(self.lmax, self.max_lag)
+        self._tables_w_all = np.stack([self.coarse_w, np.broadcast_to(self.fine_mask, self.coarse_w.shape)]).astype(np.complex64)
 
     def spectra(self, frame: np.ndarray, *, dc_free: bool = False) -> np.ndarray:
         """Hann-windowed spectra of the frame (its mean removed unless ``dc_free``), band bins only [shape=(n_mics, n_bins)].
@@ -506,7 +531,8 @@ class DoaEstimator:
 
         Returns None when the live microphones cannot span the plane.
         """
-        if live is None or live.all():
+        every_pair = live is None or bool(live.all())
+        if every_pair:
             sel, p0, p1, cw, ml, cn, d = self._all
         else:
             sel = np.nonzero(live[self.pairs[:, 0]] & live[self.pairs[:, 1]])[0]
@@ -518,8 +544,14 @@ class DoaEstimator:
         srp = self.config.method == "srp"
         # per-pair peaks, band-limited below each pair's aliasing limit (and, for the SRP
         # grid, the fine band's lag table: both from one matrix product)
-        tables = gcc_table(np.concatenate([c_hat * cw, c_hat * self.fine_mask]) if srp else c_hat * cw, self.lag_exp_all)
-        lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn)
+        if not srp:
+            weighted = c_hat * cw
+        elif every_pair:
+            weighted = (c_hat[None] * self._tables_w_all).reshape(2 * len(sel), -1)
+        else:
+            weighted = np.concatenate([c_hat * cw, c_hat * self.fine_mask])
+        tables = gcc_table(weighted, self.lag_exp_all)
+        lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn, self._mask_all if every_pair else None)
         tau = lag / self.fs
         wts = np.minimum(np.maximum(height, 0.02), 1.0) ** 2
         try:
@@ -531,7 +563,7 @@ class DoaEstimator:
             v = self._grid_start(tables[len(sel):], sel, v)
         parts = (np.ascontiguousarray(c_hat.real, np.float32), np.ascontiguousarray(c_hat.imag, np.float32))
         v, j, g_tau, h_tau = self._refine(parts, d, v, self.config.refine_iterations if self.config.refine else 0)
-        r = float(np.hypot(*v))
+        r = math.hypot(v[0], v[1])
         if r > 1.0:
             v = v / r
         az, el = _angles(v)
@@ -539,16 +571,19 @@ class DoaEstimator:
         # phase); residual: rms distance from each pair's fitted TDoA to its own nearest GCC
         # peak (one Newton step on the pair's GCC, whole band)
         sharp = min(max(j / (len(sel) * len(self.omega)), 0.0), 1.0)
-        off = np.where(h_tau < 0, -g_tau / np.where(h_tau < 0, h_tau, -1.0), 1.0 / self.fs)
-        resid = float(np.sqrt(np.mean(np.minimum(np.abs(off), 2.0 / self.fs) ** 2)))
+        off = np.minimum(np.abs(np.where(h_tau < 0, -g_tau / np.where(h_tau < 0, h_tau, -1.0), 1.0 / self.fs)), 2.0 / self.fs)
+        resid = math.sqrt(float(np.dot(off, off)) / len(off))
         # quality: coherence of the fit, discounted by the pair misfit (0.25 sample scale)
-        q = np.sqrt(sharp) * float(np.exp(-((resid * self.fs / 0.25) ** 2)))
+        q = math.sqrt(sharp) * math.exp(-((resid * self.fs / 0.25) ** 2))
         return DoaEstimate(az, el, min(max(float(q), 0.0), 1.0), sharpness=sharp, residual_s=resid)
 
     def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray) -> np.ndarray:
         """Best of the LS answer and the coarse SRP grid (linear interpolation of the lag table)."""
-        full = np.zeros((len(self.pairs), table.shape[1]))
-        full[sel] = table
+        if len(sel) == len(self.pairs):
+            full = table
+        else:
+            full = np.zeros((len(self.pairs), table.shape[1]), table.dtype)
+            full[sel] = table
         srp = self.grid_srp @ full.ravel()
         k = int(np.argmax(srp))
         # score the LS answer the same way
@@ -584,27 +619,28 @@ class DoaEstimator:
 
         Returns (v, J, dR/dtau, d2R/dtau2) at the best point evaluated.
         """
-        v = v0.copy()
-        j0, grad, hess, g_tau, h_tau = self._response(c_hat, d, v)
-        best_j, best_v, best_gh = j0, v.copy(), (g_tau, h_tau)
+        vx, vy = float(v0[0]), float(v0[1])
+        j0, grad, hess, g_tau, h_tau = self._response(c_hat, d, v0)
+        best_j, best_v, best_gh = j0, (vx, vy), (g_tau, h_tau)
         for _ in range(iterations):
-            a, b, c2 = hess[0, 0], hess[0, 1], hess[1, 1]
+            (a, b), (_, c2) = hess.tolist()
+            gx, gy = grad.tolist()
             det = a * c2 - b * b
             if not (a < 0 and det > 0):  # not inside a maximum's basin: keep what we have
                 break
-            step = -np.array([c2 * grad[0] - b * grad[1], a * grad[1] - b * grad[0]]) / det
-            size = float(np.hypot(step[0], step[1]))
+            sx, sy = -(c2 * gx - b * gy) / det, -(a * gy - b * gx) / det
+            size = math.hypot(sx, sy)
             if size > 0.2:
                 break
-            v = v + step
-            r = float(np.hypot(v[0], v[1]))
+            vx, vy = vx + sx, vy + sy
+            r = math.hypot(vx, vy)
             if r > 1.0:
-                v = v / r
+                vx, vy = vx / r, vy / r
             if size < 2e-4:  # ~0.01 deg: converged, no need to evaluate again
-                best_v = v.copy()
+                best_v = (vx, vy)
                 break
-            j, grad, hess, g_tau, h_tau = self._response(c_hat, d, v)
+            j, grad, hess, g_tau, h_tau = self._response(c_hat, d, np.array([vx, vy]))
             if j < best_j:
                 break
-            best_j, best_v, best_gh = j, v.copy(), (g_tau, h_tau)
-        return best_v, best_j, best_gh[0], best_gh[1]
+            best_j, best_v, best_gh = j, (vx, vy), (g_tau, h_tau)
+        return np.array(best_v), best_j, best_gh[0], best_gh[1]

@@ -21,6 +21,7 @@ no DoA and no BPF; ``"short"`` fewer samples than a window: zero-padded.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,47 +43,56 @@ class InputCheck:
 def check_input(
     x: np.ndarray, *, n_window: int, p_ref: float, silence_db: float, dead_mic_db: float, clip_fraction: float
 ) -> InputCheck:
-    """Clean one frame and name its defects (see the module docstring)."""
+    """Clean one frame and name its defects (see the module docstring).
+
+    The per-microphone decisions work on Python floats: a numpy call on a 6-element array
+    costs more than the arithmetic (1-9 us each), and this runs every window.
+    """
     flags: set[str] = set()
     n_mics, n = x.shape
-    bad_ch = np.zeros(n_mics, bool)
     if n == 0:
         flags.update(("short", "silent"))
         return InputCheck(np.zeros((n_mics, n_window)), np.zeros(n_mics, bool), 0, frozenset(flags))
+    bad_ch = [False] * n_mics
     total = x.sum(axis=1, keepdims=True)
     if not np.isfinite(total).all():  # one pass: any NaN/inf makes its channel's sum non-finite
         finite = np.isfinite(x)
         if not finite.all():  # (not just a sum that overflowed)
             flags.add("nan")
-            bad_ch = finite.mean(axis=1) < 0.5
+            bad_ch = (finite.mean(axis=1) < 0.5).tolist()
             x = np.where(finite, x, 0.0)
             total = x.sum(axis=1, keepdims=True)
     mean = total / n
-    xc = x - mean
-    rms = np.sqrt(np.einsum("ij,ij->i", xc, xc) / n)
+    # the rest on the DC-free float32 copy every later stage reads (half the memory traffic;
+    # the mean is removed in the input's precision first, so a large DC offset costs nothing)
+    xc = np.empty((n_mics, max(n, n_window)), np.float32)
+    np.subtract(x, mean, out=xc[:, :n], casting="same_kind")
+    xc[:, n:] = 0.0
+    xn = xc[:, :n]
     if n < n_window:
         flags.add("short")
-        xc = np.concatenate([xc, np.zeros((n_mics, n_window - n))], axis=1)
-    if np.any(np.abs(mean[:, 0]) > 0.5 * rms + 1e-12 * p_ref):
+    rms = [math.sqrt(v / n) for v in np.einsum("ij,ij->i", xn, xn).tolist()]
+    means = mean[:, 0].tolist()
+    if any(abs(m) > 0.5 * r + 1e-12 * p_ref for m, r in zip(means, rms)):
         flags.add("dc_offset")
-    ax = np.abs(x)
-    peak = ax.max(axis=1)
-    at_peak = np.count_nonzero(ax >= 0.999 * peak[:, None], axis=1) / n
-    if np.any((peak > 0) & (at_peak > clip_fraction) & (rms > 0)):
+    # clipping: the share of raw samples x = xc + mean within 0.1 % of the channel's peak |x|
+    m32 = mean.astype(np.float32)
+    peak = np.maximum(xn.max(axis=1) + m32[:, 0], -(xn.min(axis=1) + m32[:, 0]))
+    at_peak = np.count_nonzero(np.abs(xn + m32) >= 0.999 * peak[:, None], axis=1).tolist()
+    if any(pk > 0 and k > clip_fraction * n and r > 0 for pk, k, r in zip(peak.tolist(), at_peak, rms)):
         flags.add("clipped")
-    level = 20 * np.log10(np.maximum(rms, 1e-300) / p_ref)
-    silent_ch = level < silence_db
-    if silent_ch.all():
+    level = [20 * math.log10(max(r, 1e-300) / p_ref) for r in rms]
+    silent = [v < silence_db for v in level]
+    if all(silent):
         flags.add("silent")
-        return InputCheck(xc, ~silent_ch, 0, frozenset(flags))
-    alive = np.sort(level[~silent_ch])
+        return InputCheck(xc, np.zeros(n_mics, bool), 0, frozenset(flags))
+    alive = sorted(v for v, s in zip(level, silent) if not s)
     med = 0.5 * (alive[(len(alive) - 1) // 2] + alive[len(alive) // 2])
-    dead = bad_ch | silent_ch | (level < med + dead_mic_db) | (rms == 0)
-    if dead.any() and n_mics > 1:
+    live = [not (bad or s or v < med + dead_mic_db or r == 0) for bad, s, v, r in zip(bad_ch, silent, level, rms)]
+    if not all(live) and n_mics > 1:
         flags.add("dead_mic")
-    live = ~dead
-    ref = int(np.argmax(live)) if live.any() else 0
-    return InputCheck(xc, live, ref, frozenset(flags))
+    ref = live.index(True) if any(live) else 0
+    return InputCheck(xc, np.array(live), ref, frozenset(flags))
 
 
 def band_level_db(

@@ -97,7 +97,9 @@ class FrontEnd:
         self.bpf.reset()
 
     def process(self, t_s: float, frame: np.ndarray) -> Observation:
-        x = np.asarray(frame, dtype=float)
+        x = np.asarray(frame)
+        if x.dtype not in (np.float32, np.float64):  # (float32 capture stays float32: the stages compute in it)
+            x = x.astype(float)
         if x.ndim == 1 and self.geometry.n_mics == 1:
             x = x[None, :]
         if x.ndim != 2 or x.shape[0] != self.geometry.n_mics:
