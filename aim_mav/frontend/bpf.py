@@ -118,12 +118,16 @@ class Peaks:
 def bpf_spectrum(
     x: np.ndarray, sample_rate_hz: float, *, pad_factor: int = 4, window: np.ndarray | None = None
 ) -> tuple[np.ndarray, float]:
-    """Power spectrum of a DC-free Hann-windowed mono signal: ``(P, bin_hz)``."""
+    """Power spectrum of a DC-free Hann-windowed mono signal: ``(P, bin_hz)``, P in float64.
+
+    A float32 signal (and window) is transformed in float32: its rounding noise lies
+    ~140 dB below the strongest line, far under any noise floor a microphone reaches.
+    """
     n = len(x)
     n_fft = sfft.next_fast_len(pad_factor * n, real=True)
     w = np.hanning(n + 2)[1:-1] if window is None or len(window) != n else window
     spec = sfft.rfft((x - x.mean()) * w, n_fft)
-    p = spec.real * spec.real + spec.imag * spec.imag
+    p = np.square(np.abs(spec)).astype(float, copy=False)
     return p, sample_rate_hz / n_fft
 
 
@@ -470,7 +474,7 @@ class BpfAnalyzer:
         self.config = config
         self.search_hz = tuple(search_hz) if search_hz is not None else config.search_hz
         self.n_window = int(round(config.window_s * self.fs))
-        self._buf = np.zeros(0)
+        self._buf = np.zeros(0, np.float32)
         self._prev: float | None = None
         self._prev_age = 0
         self.last_peaks: Peaks | None = None
@@ -480,15 +484,16 @@ class BpfAnalyzer:
         self.last_band: tuple[int, int] | None = None
 
     def reset(self) -> None:
-        self._buf = np.zeros(0)
+        self._buf = np.zeros(0, np.float32)
         self._prev = None
 
     def update(self, mono: np.ndarray) -> BpfEstimate:
         """Append ``mono`` (one hop or frame of samples) and estimate over the frequency window."""
-        buf = np.concatenate([self._buf, np.asarray(mono, float)])[-self.n_window :]
+        mono = np.asarray(mono)
+        buf = np.concatenate([self._buf, mono if mono.dtype == np.float32 else mono.astype(float)])[-self.n_window :]
         self._buf = buf
-        if len(buf) != len(self._window):
-            self._window = np.hanning(len(buf) + 2)[1:-1]
+        if len(buf) != len(self._window) or self._window.dtype != buf.dtype:
+            self._window = np.hanning(len(buf) + 2)[1:-1].astype(buf.dtype)
         p, bin_hz = bpf_spectrum(buf, self.fs, pad_factor=self.config.pad_factor, window=self._window)
         self.last_power, self.last_n = p, len(buf)
         lo, hi = self.search_hz

@@ -226,6 +226,9 @@ def _lag_mask(lmax: int, max_lag: np.ndarray) -> np.ndarray:
     return np.where(np.abs(lags)[None, :] <= (max_lag[:, None] + 1.0), 0.0, -np.inf).astype(np.float32)
 
 
+_PM1 = np.array([-1, 0, 1])
+
+
 def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarray,
                  mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Parabolic peak of GCC tables at lags -lmax..lmax: (lag in samples, normalised height).
@@ -234,8 +237,7 @@ def _table_peaks(seg: np.ndarray, lmax: int, max_lag: np.ndarray, norm: np.ndarr
     """
     k = np.argmax(seg + (_lag_mask(lmax, max_lag) if mask is None else mask), axis=1)
     k = np.minimum(np.maximum(k, 1), seg.shape[1] - 2)
-    rows = np.arange(len(k))
-    y0, y1, y2 = seg[rows, k - 1], seg[rows, k], seg[rows, k + 1]
+    y0, y1, y2 = np.take_along_axis(seg, k[:, None] + _PM1, axis=1).T
     den = y0 - 2 * y1 + y2
     delta = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
     delta = np.minimum(np.maximum(delta, -0.5), 0.5)
