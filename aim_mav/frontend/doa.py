@@ -359,10 +359,15 @@ class EchoCanceller:
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
-    def __call__(self, x: np.ndarray, *, info: list | None = None) -> np.ndarray:
+    def __call__(self, x: np.ndarray, *, info: list | None = None, half_rate: bool = False) -> np.ndarray:
         """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input; float32, or ``x`` itself when no echo is found).
 
         ``info``, if given, receives ``(lag_samples, b)`` per microphone for each echo.
+        ``half_rate``: return the echo-cancelled frame band-limited below fs / 4 and at half
+        the sample rate, ``2 y(2u)`` [shape=(n_mics, n_samples // 2)] (every second sample
+        of the band below fs / 4, from an inverse transform of half the length; the 2 is
+        the sum over half the samples; only a windowed spectrum below fs / 4 should be
+        taken of it). ``x`` itself still comes back when no echo is found.
         """
         if self.n_echo == 0:
             return x
@@ -426,6 +431,10 @@ class EchoCanceller:
         for e in range(1, self.n_echo):
             fac *= 1.0 - bz[:, e]
         xa *= fac
+        if half_rate:
+            h = self.nf // 4   # fs / 4: the half rate's Nyquist bin, left out
+            spec[:, h] = 0.0
+            return sfft.irfft(spec[:, : h + 1], 2 * h, axis=-1)[:, : n // 2]
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
 
 
@@ -465,6 +474,19 @@ class DoaEstimator:
         lo, hi = config.band_hz
         hi = min(hi, 0.45 * self.fs)
         c_lo = min(config.coarse_min_hz, lo)
+        self.echo = EchoCanceller(
+            sample_rate_hz=self.fs, n_samples=self.n_samples, n_echo=config.echo_cancel, lag_s=config.echo_lag_s,
+            search_hz=(lo, hi), apply_hz=(c_lo, hi), smooth_bins=config.echo_smooth_bins,
+        ) if config.echo_cancel else None
+        # the band ends at fs / 4 or below (12 kHz at 48 kHz): the echo-cancelled frame goes
+        # back to the time domain at half the rate, and its windowed spectrum is taken there
+        # (half of two transforms; :meth:`spectra`). The bins within 3 of fs / 4 are left
+        # out: the window's main lobe would fold them about the half rate's Nyquist.
+        self._decimate = (self.echo is not None and hi <= 0.25 * self.fs and self.n_samples % 2 == 0
+                          and self.n_fft % 2 == 0 and self.echo.nf % 4 == 0)
+        if self._decimate:
+            hi = min(hi, 0.25 * self.fs - 3 * self.fs / self.n_fft)
+            self.window_half = np.ascontiguousarray(self.window[::2])
         # spectra cover both bands; the fine (SRP/Newton) band is a subset of them
         # float32 spectra and tables: every sum here is over <= ~600 bins of unit-magnitude
         # terms (relative error ~1e-6, far below a frame's noise) at half the memory traffic
@@ -507,10 +529,6 @@ class DoaEstimator:
              (np.repeat(np.arange(n_grid), 2 * n_pairs), np.stack([flat_i0, flat_i0 + 1], axis=2).ravel())),
             shape=(n_grid, n_pairs * (2 * self.lmax + 1)),
         )
-        self.echo = EchoCanceller(
-            sample_rate_hz=self.fs, n_samples=self.n_samples, n_echo=config.echo_cancel, lag_s=config.echo_lag_s,
-            search_hz=(lo, hi), apply_hz=(c_lo, hi), smooth_bins=config.echo_smooth_bins,
-        ) if config.echo_cancel else None
         every = np.arange(len(self.pairs))
         self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
         # all pairs live (the usual case): the lag mask and the stacked (coarse, fine) band
@@ -525,7 +543,9 @@ class DoaEstimator:
         """
         x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
         if self.echo is not None and x.shape[1] == self.n_samples:
-            x = self.echo(x)
+            x = self.echo(x, half_rate=self._decimate)
+            if 2 * x.shape[1] == self.n_samples:  # at half the rate: the same bins, half the work
+                return sfft.rfft(x * self.window_half, self.n_fft // 2, axis=-1)[:, self.bins]
         return sfft.rfft(x.astype(np.float32, copy=False) * self.window, self.n_fft, axis=-1)[:, self.bins]
 
     def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
