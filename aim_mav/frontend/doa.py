@@ -185,6 +185,11 @@ def doa_eq2(tau_31_s: float, tau_42_s: float, *, diagonal_m: float, speed_of_sou
     return az, float(np.pi / 2 - phi)
 
 
+# a Newton step shorter than this (|v| units; ~0.1 deg) is taken without evaluating the
+# response again: 96 % of the second steps on the 10 m square are (median 2e-4)
+_NEWTON_LAST_STEP = 2e-3
+
+
 def _fft_length(n: int) -> int:
     """A fast FFT length >= n: 2^k, 3 * 2^k or 5 * 2^k when within 10 % of scipy's next_fast_len.
 
@@ -639,7 +644,8 @@ class DoaEstimator:
     def _refine(self, c_hat: tuple[np.ndarray, np.ndarray], d: np.ndarray, v0: np.ndarray, iterations: int) -> tuple:
         """Newton ascent of J(v) from v0; stops at a non-concave point, a fall or convergence.
 
-        Returns (v, J, dR/dtau, d2R/dtau2) at the best point evaluated.
+        Returns (v, J, dR/dtau, d2R/dtau2) at the best point (the last short step's values
+        extrapolated to it).
         """
         vx, vy = float(v0[0]), float(v0[1])
         j0, grad, hess, g_tau, h_tau = self._response(c_hat, d, v0)
@@ -654,11 +660,18 @@ class DoaEstimator:
             size = math.hypot(sx, sy)
             if size > 0.2:
                 break
+            ox, oy = vx, vy   # the best point so far: the step starts there
             vx, vy = vx + sx, vy + sy
             r = math.hypot(vx, vy)
             if r > 1.0:
                 vx, vy = vx / r, vy / r
-            if size < 2e-4:  # ~0.01 deg: converged, no need to evaluate again
+            if size < _NEWTON_LAST_STEP:
+                # close enough for the quadratic model: take the step without evaluating J
+                # again (the next step would be ~size^2 / 0.1, below 1e-4 deg) and move J and
+                # the pairs' dR/dtau to the new point to first order (d tau = -d . dv / c)
+                dx, dy = vx - ox, vy - oy
+                best_j += gx * dx + gy * dy + 0.5 * (a * dx * dx + 2 * b * dx * dy + c2 * dy * dy)
+                best_gh = (best_gh[0] - best_gh[1] * ((d @ np.array([dx, dy])) / self.c), best_gh[1])
                 best_v = (vx, vy)
                 break
             j, grad, hess, g_tau, h_tau = self._response(c_hat, d, np.array([vx, vy]))
