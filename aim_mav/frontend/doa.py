@@ -28,9 +28,11 @@ Direction: least squares over all pairs of ``D v = -c tau`` with ``D`` the rows
 SRP-PHAT refinement (on by default; it earns its cost, tools/bench_doa.py: ~0.3 ms more
 per frame than least squares alone for a 5-10x smaller per-frame error, 0.1-0.5 deg
 instead of 1-5 deg): the steered response power of all pairs over the 1-12 kHz band,
-``J(v) = sum_ij R_ij(tau_ij(v))``, starts from the better of the least-squares answer and
-a coarse grid over the in-plane direction (``|v| <= 1``, step 0.08, the GCC tables read
-by linear interpolation), then is maximised by Newton steps in ``v`` with exact
+``J(v) = sum_ij R_ij(tau_ij(v))``, starts from the best point of a coarse grid over the
+in-plane direction (``|v| <= 1``, step 0.08, the GCC tables read by linear
+interpolation; ``DoaConfig.ls_start`` adds the least-squares answer as a candidate: on
+the tools/bench_doa.py frames it chose a start in 42 % of frames but moved no frame's
+answer by 0.01 deg, for ~0.1 ms per frame), then is maximised by Newton steps in ``v`` with exact
 derivatives of the continuous GCC (no fine grid, no interpolation bias). Above the
 per-pair aliasing limits the joint response still has one peak near the start, so the
 higher harmonics and the rotor broadband sharpen the direction, and a reflection that
@@ -85,9 +87,11 @@ class DoaConfig:
     """Options of the DoA stage.
 
     ``method``: ``"ls"`` is the per-pair peaks + least squares alone (the classic GCC-PHAT
-    front end); ``"srp"`` (default) starts from the best of the least-squares answer and
-    a coarse steered-response grid over the in-plane direction (``grid_step`` in units
-    of |v|), which is robust to the few pairs a strong reflection misleads.
+    front end); ``"srp"`` (default) starts from the best point of a coarse steered-response
+    grid over the in-plane direction (``grid_step`` in units of |v|), which is robust to
+    the few pairs a strong reflection misleads, and ``ls_start`` also tries the
+    least-squares answer (off by default: it changed no direction on the benchmark
+    frames and costs the per-pair peak search).
     ``band_hz``: bins used: the upper drone harmonics and the rotor broadband (pink to
     >= 12 kHz). Below ~1 kHz a 9 cm array sees little phase (tones below ~400 Hz carry
     almost no direction) and rooms reverberate most; on simulated rooms (RT60 0.6 s) the
@@ -114,6 +118,7 @@ class DoaConfig:
     phat_beta: float = 1.0
     fft_oversample: int = 1
     bin_stride: int = 2
+    ls_start: bool = False
     echo_cancel: int = 2
     echo_lag_s: tuple[float, float] = (0.002, 0.012)
     echo_smooth_bins: int = 31
@@ -164,6 +169,12 @@ def ls_doa(
         raise AudioFormatError("the microphone pairs left do not span the array plane; no direction")
     v = np.array([a[1, 1] * rhs[0] - a[0, 1] * rhs[1], a[0, 0] * rhs[1] - a[1, 0] * rhs[0]]) / det
     return _angles(v) + (v,)
+
+
+def _spans_plane(pair_diff_m: np.ndarray) -> bool:
+    """Whether the pairs' in-plane baselines span the plane (rank 2)."""
+    a = pair_diff_m[:, :2].T @ pair_diff_m[:, :2]
+    return bool(a[0, 0] * a[1, 1] - a[0, 1] ** 2 > 1e-8 * (a[0, 0] + a[1, 1]) ** 2)
 
 
 def _angles(v: np.ndarray) -> tuple[float, float]:
@@ -571,23 +582,28 @@ class DoaEstimator:
         srp = self.config.method == "srp"
         # per-pair peaks, band-limited below each pair's aliasing limit (and, for the SRP
         # grid, the fine band's lag table: both from one matrix product)
-        if not srp:
-            weighted = c_hat * cw
-        elif every_pair:
-            weighted = (c_hat[None] * self._tables_w_all).reshape(2 * len(sel), -1)
+        if srp and not self.config.ls_start:
+            if not every_pair and not _spans_plane(d):
+                return None
+            v = self._grid_start(gcc_table(c_hat * self.fine_mask, self.lag_exp_all), sel, None)
         else:
-            weighted = np.concatenate([c_hat * cw, c_hat * self.fine_mask])
-        tables = gcc_table(weighted, self.lag_exp_all)
-        lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn, self._mask_all if every_pair else None)
-        tau = lag / self.fs
-        wts = np.minimum(np.maximum(height, 0.02), 1.0) ** 2
-        try:
-            _, _, v = ls_doa(d, tau, self.c, weights=wts)
-        except AudioFormatError:
-            return None
+            if not srp:
+                weighted = c_hat * cw
+            elif every_pair:
+                weighted = (c_hat[None] * self._tables_w_all).reshape(2 * len(sel), -1)
+            else:
+                weighted = np.concatenate([c_hat * cw, c_hat * self.fine_mask])
+            tables = gcc_table(weighted, self.lag_exp_all)
+            lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn, self._mask_all if every_pair else None)
+            tau = lag / self.fs
+            wts = np.minimum(np.maximum(height, 0.02), 1.0) ** 2
+            try:
+                _, _, v = ls_doa(d, tau, self.c, weights=wts)
+            except AudioFormatError:
+                return None
+            if srp:
+                v = self._grid_start(tables[len(sel):], sel, v)
         c_hat = c_hat[:, self.fine]
-        if srp:
-            v = self._grid_start(tables[len(sel):], sel, v)
         parts = (np.ascontiguousarray(c_hat.real, np.float32), np.ascontiguousarray(c_hat.imag, np.float32))
         v, j, g_tau, h_tau = self._refine(parts, d, v, self.config.refine_iterations if self.config.refine else 0)
         r = math.hypot(v[0], v[1])
@@ -604,7 +620,7 @@ class DoaEstimator:
         q = math.sqrt(sharp) * math.exp(-((resid * self.fs / 0.25) ** 2))
         return DoaEstimate(az, el, min(max(float(q), 0.0), 1.0), sharpness=sharp, residual_s=resid)
 
-    def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray) -> np.ndarray:
+    def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray | None) -> np.ndarray:
         """Best of the LS answer and the coarse SRP grid (linear interpolation of the lag table)."""
         if len(sel) == len(self.pairs):
             full = table
@@ -613,6 +629,8 @@ class DoaEstimator:
             full[sel] = table
         srp = self.grid_srp @ full.ravel()
         k = int(np.argmax(srp))
+        if v_ls is None:
+            return self.grid_v[k].copy()
         # score the LS answer the same way
         lag = -(self.diff_m @ v_ls) / self.c * self.fs + self.lmax
         j0 = np.minimum(np.maximum(np.floor(lag).astype(int), 0), 2 * self.lmax - 1)

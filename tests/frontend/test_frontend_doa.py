@@ -136,3 +136,15 @@ def test_doa_on_the_four_mic_arrays(rng, name):
             az_err.append(synth.angle_error_deg(d.azimuth_rad, az))
             el_err.append(abs(np.degrees(d.elevation_rad) - el))
     assert np.median(az_err) < 1.0 and np.median(el_err) < 1.5
+
+
+def test_least_squares_start_changes_no_direction(six_mic_scenes):
+    """The grid start alone (default) and grid + least-squares candidates converge to the same maximum."""
+    g, scenes = six_mic_scenes
+    grid = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=2400)
+    both = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=2400, config=DoaConfig(ls_start=True))
+    for _, _, x in scenes:
+        for _, fr in iter_frames(x, FS):
+            a, b = grid.estimate(grid.spectra(fr)), both.estimate(both.spectra(fr))
+            assert synth.angle_error_deg(a.azimuth_rad, np.degrees(b.azimuth_rad)) < 0.05
+            assert abs(np.degrees(a.elevation_rad - b.elevation_rad)) < 0.05

@@ -94,3 +94,22 @@ def test_ceiling_image_does_not_lift_low_elevation(rng):
             med[n_echo].append(float(np.median(err)))
     assert all(m > 1.2 for m in med[0]), med  # the scene really has the bias
     assert all(abs(m2) < 0.7 * m0 for m0, m2 in zip(med[0], med[2])), med
+
+
+def test_half_rate_spectra_equal_the_full_rate_ones(rng):
+    """The DoA band ends at fs/4, so the echo-cancelled frame is transformed at half the rate:
+    the band bins equal those of the full-rate windowed transform of the same frame."""
+    import scipy.fft as sfft
+
+    s = rng.standard_normal(N + 600)
+    x = np.stack([s[600 - k : 600 - k + N] + 0.4 * s[300 - k : 300 - k + N] for k in range(6)]).astype(np.float32)
+    est = DoaEstimator(load_geometry("respeaker_6mic"), sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=N)
+    assert est._decimate
+    half = est.spectra(x, dc_free=True)
+    full = sfft.rfft(est.echo(x) * est.window, est.n_fft, axis=-1)[:, est.bins]
+    err = (np.abs(half - full) / np.abs(full).max(axis=1, keepdims=True)).max(axis=0)
+    # white noise has as much power just above 12 kHz as below it: the last bins, whose
+    # window lobes reach past fs/4, differ most (a drone's broadband falls with frequency)
+    assert err[:-4].max() < 2e-4 and err.max() < 5e-3, err[-6:]
+    # 44.1 kHz: the 12 kHz band edge is above fs/4, so the full-rate path is used
+    assert not DoaEstimator(load_geometry("respeaker_6mic"), sample_rate_hz=44100, speed_of_sound_m_s=C, n_samples=2205)._decimate
