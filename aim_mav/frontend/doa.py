@@ -526,6 +526,7 @@ class DoaEstimator:
         self.coarse_norm = np.maximum(self.coarse_w.sum(axis=1), 1.0)
         self.lmax = int(np.ceil(self.max_lag.max())) + 2
         self.lag_exp_all = lag_phasors(2 * np.pi * fb_all, self.fs, self.lmax).astype(np.complex64)  # (n_bins, n_lags)
+        self._lag_exp_fine = np.ascontiguousarray(self.lag_exp_all[self.fine])
         self.fine_mask = np.zeros(len(fb_all), np.float32)
         self.fine_mask[self.fine] = 1.0
         step = config.grid_step
@@ -585,7 +586,7 @@ class DoaEstimator:
         if srp and not self.config.ls_start:
             if not every_pair and not _spans_plane(d):
                 return None
-            v = self._grid_start(gcc_table(c_hat * self.fine_mask, self.lag_exp_all), sel, None)
+            v = self._grid_start(gcc_table(c_hat[:, self.fine], self._lag_exp_fine), sel, None)
         else:
             if not srp:
                 weighted = c_hat * cw
