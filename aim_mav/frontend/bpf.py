@@ -270,7 +270,7 @@ def estimate_bpf(
         cands = np.append(cands, previous_hz)
     if len(cands) == 0:
         return BpfEstimate(float("nan"))
-    cands = np.sort(np.round(cands, 1))  # (repeats score alike; sorted: ties go to the lowest f0)
+    cands = np.sort(np.rint(cands * 10.0) / 10.0)  # to 0.1 Hz (repeats score alike; sorted: ties go to the lowest f0)
     memo: dict[float, tuple[float, np.ndarray, np.ndarray]] = {}
 
     def sal(f: float) -> tuple[float, np.ndarray, np.ndarray]:
@@ -286,14 +286,15 @@ def estimate_bpf(
         return BpfEstimate(float("nan"))
     s, idx, z = sal(f0)
     have = idx >= 0
-    if not have.any():
+    n_have = int(np.count_nonzero(have))
+    if n_have == 0:
         return BpfEstimate(float("nan"))
     kk = np.arange(1, nh + 1)[have]
     matched = idx[have]
     amp = np.sqrt(peaks.power[matched])
     bpf = float(np.dot(amp, peaks.freq_hz[matched] / kk) / amp.sum())
     families = _split_families(peaks, bpf, config)
-    quality = min(max(int(have.sum()) / nh, 0.0), 1.0) * min(max(float(z.max()) / 30.0, 0.0), 1.0)
+    quality = min(n_have / nh, 1.0) * min(max(float(z.max()) / 30.0, 0.0), 1.0)
     if families is None:
         lvl = 10 * math.log10(float(peaks.power[matched].sum()) + 1e-300)
         return BpfEstimate(bpf, (bpf,), (float(lvl),), quality)
