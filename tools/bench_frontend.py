@@ -9,7 +9,7 @@
 
 SNR in (2) is the harmonic (tonal) power over the white-noise power within 0-4 kHz.
 
-    python tools/bench_frontend.py [--quick]
+    python tools/bench_frontend.py [--quick] [--only real|families|doa|speed]
 """
 
 from __future__ import annotations
@@ -143,10 +143,11 @@ def speed(n_frames: int) -> list[str]:
     load = os.getloadavg()[0]
     fe = fes[DoaConfig().echo_cancel]
     parts = []
-    frame = x[:, :2400] - x[:, :2400].mean(axis=1, keepdims=True)
+    # as FrontEnd.process calls them: the checked frame is DC-free float32
+    frame = (x[:, :2400] - x[:, :2400].mean(axis=1, keepdims=True)).astype(np.float32)
     sp = fe.doa.spectra(frame, dc_free=True)
-    for fn in (lambda: fe.doa.echo(frame), lambda: fe.doa.spectra(frame, dc_free=True), lambda: fe.doa.estimate(sp),
-               lambda: fe.bpf.update(x[0, :2400])):
+    for fn in (lambda: fe.doa.echo(frame, half_rate=fe.doa._decimate), lambda: fe.doa.spectra(frame, dc_free=True),
+               lambda: fe.doa.estimate(sp), lambda: fe.bpf.update(frame[0])):
         tt = []
         for _ in range(100):
             t0 = time.perf_counter()
@@ -166,15 +167,20 @@ def speed(n_frames: int) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer frames and scenes")
+    ap.add_argument("--only", choices=["real", "families", "doa", "speed"], help="one section of the table")
     a = ap.parse_args()
     warnings.simplefilter("ignore")
     out = []
-    out += crazyflie()
-    out += motor()
-    out += motor((80.0, 1500.0), "generic 80-1500 Hz range, no rating")
-    out += families(60 if a.quick else 200)
-    out += ["3. " + line if i == 0 else line for i, line in enumerate(bench_doa.run_all(a.quick))]
-    out += speed(40 if a.quick else 200)
+    if a.only in (None, "real"):
+        out += crazyflie()
+        out += motor()
+        out += motor((80.0, 1500.0), "generic 80-1500 Hz range, no rating")
+    if a.only in (None, "families"):
+        out += families(60 if a.quick else 200)
+    if a.only in (None, "doa"):
+        out += ["3. " + line if i == 0 else line for i, line in enumerate(bench_doa.run_all(a.quick))]
+    if a.only in (None, "speed"):
+        out += speed(40 if a.quick else 200)
     print("\n".join(out))
 
 
