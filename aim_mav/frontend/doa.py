@@ -544,7 +544,7 @@ class DoaEstimator:
         self.grid_srp = scipy.sparse.csr_matrix(
             (np.stack([1.0 - frac, frac], axis=2).ravel(),
              (np.repeat(np.arange(n_grid), 2 * n_pairs), np.stack([flat_i0, flat_i0 + 1], axis=2).ravel())),
-            shape=(n_grid, n_pairs * (2 * self.lmax + 1)),
+            shape=(n_grid, n_pairs * (2 * self.lmax + 1)), dtype=np.float32,  # the float32 tables' precision
         )
         every = np.arange(len(self.pairs))
         self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
