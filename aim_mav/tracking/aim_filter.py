@@ -1,6 +1,9 @@
 """The default ("aim") filter: an EKF on [x y z vx vy vz] (site frame, emission time).
 
-Built on :class:`filterpy.kalman.ExtendedKalmanFilter` (Joseph-form covariance update).
+Built on :class:`filterpy.kalman.ExtendedKalmanFilter` (Joseph-form covariance update). The
+hot path calls its pieces directly (:class:`_Ekf`): the update takes the precomputed
+Jacobian and prediction and gates on the innovation covariance it forms anyway, and the
+process matrices are reused buffers; the arithmetic is filterpy's, operation for operation.
 
 Process model: constant velocity driven by white acceleration (per axis,
 ``Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]]``, horizontal and vertical densities set per motion
@@ -43,6 +46,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 from filterpy.kalman import ExtendedKalmanFilter
 
 
@@ -51,6 +55,48 @@ __all__ = ["AimFilter"]
 
 _DIRECT = np.ones(3)                    # the drone itself
 _MIRROR = np.array([1.0, 1.0, -1.0])    # its image in a horizontal mirror
+
+
+class _Ekf(ExtendedKalmanFilter):
+    """filterpy's EKF with an update that takes H and h(x) as arrays and can gate.
+
+    :meth:`ExtendedKalmanFilter.update` evaluates callables for H and h(x), deep-copies z
+    and copies the posterior x and P (``x_post``, ``P_post``) on every call; over ~8 updates
+    per window that bookkeeping costs as much as the algebra. :meth:`update_terms` performs
+    the same operations in the same order (``PHT = P H^T``, ``S = H PHT + R``,
+    ``K = PHT S^-1``, ``x += K y``, Joseph form ``P = (I - KH) P (I - KH)^T + K R K^T``), so
+    the result is bit for bit filterpy's, and returns the innovation's squared Mahalanobis
+    distance ``y^T S^-1 y`` from the same S^-1, skipping the update when it exceeds ``gate``.
+    """
+
+    def update_terms(self, z: np.ndarray, hx: np.ndarray, H: np.ndarray, R: np.ndarray,
+                     gate: float | None = None) -> float:
+        """The update; returns ``y^T S^-1 y`` (inf if S is singular or it is not finite) when
+        ``gate`` is given, and then updates only if it is at most ``gate`` (0.0 without a gate)."""
+        PHT = np.dot(self.P, H.T)
+        S = np.dot(H, PHT) + R
+        y = np.subtract(z, hx)
+        d2 = 0.0
+        if gate is None:
+            SI = scipy.linalg.inv(S, check_finite=False)
+        else:
+            try:
+                SI = scipy.linalg.inv(S, check_finite=False)
+            except (np.linalg.LinAlgError, ValueError):
+                return math.inf
+            d2 = float(np.dot(y.T, np.dot(SI, y))[0, 0])
+            if not math.isfinite(d2):
+                return math.inf
+            if d2 > gate:
+                return d2
+        self.S, self.SI, self.y = S, SI, y
+        self.K = K = PHT.dot(SI)
+        self.x = self.x + np.dot(K, y)
+        I_KH = self._I - np.dot(K, H)
+        self.P = np.dot(I_KH, self.P).dot(I_KH.T) + np.dot(K, R).dot(K.T)
+        self.z = z
+        self._log_likelihood = self._likelihood = self._mahalanobis = None
+        return d2
 
 
 class AimFilter:
@@ -68,9 +114,14 @@ class AimFilter:
         p = np.eye(self.n) * 100.0
         p0 = np.asarray(p0, dtype=float)
         p[: p0.shape[0], : p0.shape[1]] = p0
-        self.ekf = ExtendedKalmanFilter(dim_x=self.n, dim_z=2)
+        self.ekf = _Ekf(dim_x=self.n, dim_z=2)
         self.ekf.x = x.reshape(self.n, 1)
         self.ekf.P = p
+        # predict's F, Q, B: fixed structure, only the dt entries change (filled in predict)
+        self.ekf.F = np.eye(self.n)
+        self.ekf.Q = np.zeros((self.n, self.n))
+        self.ekf.B = np.zeros((self.n, 1))
+        self._u = np.zeros((1, 1))
         self.t_s = float(t_s)
         self.level_init = np.zeros(n_level, dtype=bool) if level_init is None else level_init.copy()
 
@@ -118,9 +169,8 @@ class AimFilter:
         dt = float(t_s) - self.t_s
         if dt <= 0.0:
             return
-        f = np.eye(self.n)
+        f, q, b = self.ekf.F, self.ekf.Q, self.ekf.B
         f[0, 3] = f[1, 4] = f[2, 5] = dt
-        q = np.zeros((self.n, self.n))
         for k in range(6, 6 + self.n_level):
             q[k, k] = q_level * dt
         if self.i_mirror >= 0:
@@ -129,12 +179,9 @@ class AimFilter:
             q[k, k] = qa * dt**3 / 3.0
             q[k, k + 3] = q[k + 3, k] = qa * dt**2 / 2.0
             q[k + 3, k + 3] = qa * dt
-        self.ekf.F = f
-        self.ekf.Q = q
-        b = np.zeros((self.n, 1))
         b[2, 0], b[5, 0] = 0.5 * dt**2, dt
-        self.ekf.B = b
-        self.ekf.predict(u=np.array([[a_z_m_s2 if np.isfinite(a_z_m_s2) else 0.0]]))
+        self._u[0, 0] = a_z_m_s2 if math.isfinite(a_z_m_s2) else 0.0
+        self.ekf.predict(u=self._u)
         self.t_s = float(t_s)
 
     # ------------------------------------------------------------------ bearing
@@ -197,27 +244,18 @@ class AimFilter:
         dz = (float(azimuth_rad) - hx + math.pi) % (2.0 * math.pi) - math.pi
         return np.array([[hx + dz]]), np.array([[hx]]), h, np.array([[sigma_rad**2]])
 
-    def mahalanobis2(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray, hx: np.ndarray | None = None) -> float:
-        y = z - (hx if hx is not None else h @ self.ekf.x)
-        s = h @ self.ekf.P @ h.T + rr
-        try:
-            d2 = float((y.T @ np.linalg.solve(s, y))[0, 0])
-        except np.linalg.LinAlgError:
-            return math.inf
-        return d2 if math.isfinite(d2) else math.inf
-
-    def update_bearing(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
-        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
-
-    def update_linear_terms(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
-        """EKF update with a precomputed prediction ``hx`` and Jacobian ``h``."""
-        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
+    def update_terms(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray, *,
+                     gate_chi2: float | None = None) -> float:
+        """EKF update with a precomputed prediction ``hx`` and Jacobian ``h``. With
+        ``gate_chi2``: returns the innovation's squared Mahalanobis distance ``y^T S^-1 y``
+        (inf when S is singular) and updates only when it is at most ``gate_chi2``."""
+        return self.ekf.update_terms(z, hx, h, rr, gate_chi2)
 
     # ------------------------------------------------------------------ linear pseudo-measurements
     def update_linear(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
         z = np.asarray(z, dtype=float).reshape(-1, 1)
         h = np.asarray(h, dtype=float)
-        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda x: h @ x, R=np.asarray(rr, dtype=float))
+        self.ekf.update_terms(z, h @ self.ekf.x, h, np.asarray(rr, dtype=float))
 
     def zero_velocity(self, axes: tuple[int, ...], sigma_m_s: float) -> None:
         """ZUPT on velocity components ``axes`` (0=vx, 1=vy, 2=vz)."""
@@ -235,8 +273,7 @@ class AimFilter:
             return
         h = np.zeros((1, self.n))
         h[0, 3], h[0, 4] = vx / n, vy / n
-        self.ekf.update(np.array([[speed_m_s]]), HJacobian=lambda _x: h, Hx=lambda _x: np.array([[n]]),
-                        R=np.array([[sigma_m_s**2]]))
+        self.ekf.update_terms(np.array([[speed_m_s]]), np.array([[n]]), h, np.array([[sigma_m_s**2]]))
 
     def level(self, k: int, centre_m: np.ndarray, level_db: float, sigma_db: float, gate_chi2: float) -> bool:
         """Spherical spreading: ``level = L0_k - 20 log10 |p - c_k|`` with the array's source
@@ -258,10 +295,7 @@ class AimFilter:
         hx = np.array([[self.ekf.x[i, 0] - 20.0 * math.log10(r)]])
         z = np.array([[level_db]])
         rr = np.array([[sigma_db**2]])
-        if self.mahalanobis2(z, h, rr, hx) > gate_chi2:
-            return False
-        self.ekf.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=rr)
-        return True
+        return self.ekf.update_terms(z, hx, h, rr, gate_chi2) <= gate_chi2
 
     def altitude(self, z_m: float, sigma_m: float) -> None:
         h = np.zeros((1, self.n))

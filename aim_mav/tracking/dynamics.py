@@ -79,6 +79,7 @@ class ThrustCalibration:
         self._n = 0
         self._i = 0
         self.prior_s_hz2 = float(drone.n_rotors * drone.hover_bpf_hz**2)
+        self._median: float | None = None     # median of the buffer, until the next add_hover
 
     def add_hover(self, s_hz2: float) -> None:
         if not np.isfinite(s_hz2) or s_hz2 <= 0:
@@ -89,6 +90,7 @@ class ThrustCalibration:
         self._buf[self._i] = s_hz2
         self._i = (self._i + 1) % self._buf.size
         self._n = min(self._n + 1, self._buf.size)
+        self._median = None
 
     @property
     def calibrated(self) -> bool:
@@ -102,7 +104,10 @@ class ThrustCalibration:
     def s_hover_hz2(self) -> float:
         if self._n >= self.min_windows:
             # median: robust to the end of a climb or the start of a leg judged "hover"
-            return float(np.median(self._buf[: self._n]))
+            # (read several times per window, changed by add_hover only: cached)
+            if self._median is None:
+                self._median = float(np.median(self._buf[: self._n]))
+            return self._median
         return self.prior_s_hz2
 
     @property

@@ -69,6 +69,7 @@ with a range error of tens of percent until the drone climbs, descends or comes 
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
@@ -276,6 +277,25 @@ class _ArrayState:
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
+class _RunningMedian:
+    """Median of the newest ``maxlen`` values, kept sorted as they arrive (the value
+    ``np.median`` of the same values gives, without sorting them on every window)."""
+
+    def __init__(self, maxlen: int) -> None:
+        self._fifo: deque[float] = deque(maxlen=maxlen)
+        self._sorted: list[float] = []
+
+    def add(self, x: float) -> float:
+        """Append ``x`` (dropping the oldest when full) and return the median."""
+        if len(self._fifo) == self._fifo.maxlen:
+            old = self._fifo[0]
+            del self._sorted[bisect.bisect_left(self._sorted, old)]
+        self._fifo.append(x)
+        bisect.insort(self._sorted, x)
+        s, n = self._sorted, len(self._sorted)
+        return s[n // 2] if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2.0
+
+
 @dataclass
 class _Line:
     t_s: float
@@ -351,12 +371,13 @@ class Tracker:
         self._route_normals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
-        self._leg_speeds: deque[float] = deque(maxlen=400)
+        self._leg_speeds = _RunningMedian(400)
         self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
         self._seg_t = -math.inf           # when the route segment last advanced
         self._still_since: float | None = None
         self._still_at = np.zeros(3)
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
+        self._dwell_s = 0.0               # ... their median
         self._lev_res = 0.0               # running level innovation of the LoS arrays (dB)
         self._img_used = False
         self._img_t = -math.inf           # last accepted ceiling-image bearing
@@ -961,7 +982,7 @@ class Tracker:
                 st.el_bad_fast -= cfg.el_bad_report_rate * st.el_bad_fast
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
-            nis = f.mahalanobis2(z, h, rr, hx)
+            nis = f.update_terms(z, hx, h, rr, gate_chi2=cfg.gate_chi2)     # (updates only inside the gate)
             nis_sum += min(nis, cfg.gate_chi2)
             if nis > cfg.gate_chi2:
                 if count:
@@ -978,7 +999,6 @@ class Tracker:
             if count:
                 st.rejects = 0
                 st.n_accepted += 1
-            f.update_bearing(z, hx, h, rr)
             used_los = True
             if self._n_level and np.isfinite(ob.level_db):
                 k_lev = 2 * self._level_index[st.pose.id]
@@ -1038,8 +1058,7 @@ class Tracker:
             # dead-reckoned speed, or a catch-up after one, must not feed back): the median
             vh = float(np.hypot(*f.velocity[:2]))
             if vh > 0.3:
-                self._leg_speeds.append(vh)
-                self._leg_speed = float(np.median(self._leg_speeds))
+                self._leg_speed = float(self._leg_speeds.add(vh))
 
         # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
         # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
@@ -1196,20 +1215,16 @@ class Tracker:
             return False
         z, hx, h, rr = f.image_bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                              self.cfg.ceiling_sigma_scale * self._sigma_xy(quality))
-        if f.mahalanobis2(z, h, rr, hx) > (self.cfg.gate_chi2 if quality >= self.cfg.min_doa_quality
-                                           else self.cfg.az_gate_chi2):
+        gate = self.cfg.gate_chi2 if quality >= self.cfg.min_doa_quality else self.cfg.az_gate_chi2
+        if f.update_terms(z, hx, h, rr, gate_chi2=gate) > gate:
             return False
-        f.update_bearing(z, hx, h, rr)
         self._img_used = True
         self._img_t = self._t_last
         return True
 
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
-        if f.mahalanobis2(z, h, rr, hx) > self.cfg.az_gate_chi2:
-            return False
-        f.update_linear_terms(z, hx, h, rr)
-        return True
+        return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2) <= self.cfg.az_gate_chi2
 
     def _height_hold(self, f: AimFilter, per, motion: Motion, count: bool) -> None:
         """Indoor drones hold their altitude between climbs: outside vertical flight the
@@ -1372,6 +1387,7 @@ class Tracker:
                 if (abs(a[2]) < 0.5 * np.linalg.norm(a) and abs(b[2]) < 0.5 * np.linalg.norm(b)
                         and np.linalg.norm(r[k] - f.position) < 1.5 and np.linalg.norm(r[k] - self._still_at) < 1.5):
                     self._dwells.append(min(t - self._still_since, 10.0))
+                    self._dwell_s = float(np.median(self._dwells))
                     break
             self._still_since = None
 
@@ -1385,7 +1401,7 @@ class Tracker:
             deaf = not any(u is not None or (sm is not None and nlos) for st, ob, u, sm, nlos in per)
             if not deaf:
                 self._route_dwell_watch(f)
-            dwell = float(np.median(self._dwells)) if self._dwells else 0.0
+            dwell = self._dwell_s
             if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell:
                 # deaf at a waypoint: the drone pauses there as long as it did at the
                 # waypoints it was heard at

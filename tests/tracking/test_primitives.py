@@ -216,3 +216,67 @@ def test_triangulate_window_from_observations():
     assert triangulate_window(arrays, obs[:1]) is None          # one bearing: no intersection
     with pytest.raises(TrackingError, match="unknown array id 'zz'"):
         triangulate_window(arrays[:1], [Observation(0.0, "zz", None, DoaEstimate(0.0, 0.5, 0.9))])
+
+
+def test_thrust_calibration_median_follows_every_hover_window(rng):
+    # s_hover_hz2 is cached between add_hover calls: it must still be the median of all of them
+    cal = ThrustCalibration(DRONE, min_windows=5, window=20)
+    s_h = 4 * 332.0**2
+    added = []
+    for _ in range(40):
+        s = s_h * (1.0 + rng.normal(0.0, 0.004))
+        before = len(added)
+        if cal.calibrated and abs(s / cal.s_hover_hz2 - 1.0) > 0.02:
+            continue
+        cal.add_hover(s)
+        added.append(s)
+        assert len(added) == before + 1
+        if cal.calibrated:
+            assert cal.s_hover_hz2 == float(np.median(added[-20:]))
+
+
+# ---------------------------------------------------------------- filter plumbing
+def test_ekf_update_terms_is_filterpys_update_bit_for_bit(rng):
+    from filterpy.kalman import ExtendedKalmanFilter
+
+    from aim_mav.tracking.aim_filter import _Ekf
+
+    n = 9
+    for dim_z in (1, 2, 3):
+        for _ in range(20):
+            a = rng.normal(size=(n, n))
+            p = a @ a.T + 0.1 * np.eye(n)
+            x = rng.normal(size=(n, 1))
+            h = rng.normal(size=(dim_z, n))
+            hx = h @ x + rng.normal(0.0, 0.01, (dim_z, 1))
+            z = hx + rng.normal(0.0, 0.5, (dim_z, 1))
+            r = np.diag(rng.uniform(0.01, 1.0, dim_z))
+            ref = ExtendedKalmanFilter(dim_x=n, dim_z=dim_z)
+            ref.x, ref.P = x.copy(), p.copy()
+            ref.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=r)
+            ours = _Ekf(dim_x=n, dim_z=dim_z)
+            ours.x, ours.P = x.copy(), p.copy()
+            d2 = ours.update_terms(z, hx, h, r, gate=math.inf)
+            assert np.array_equal(ours.x, ref.x) and np.array_equal(ours.P, ref.P)
+            y = z - hx
+            s = h @ p @ h.T + r
+            assert d2 == pytest.approx(float((y.T @ np.linalg.solve(s, y))[0, 0]), rel=1e-9)
+            # outside the gate: d2 returned, state untouched
+            gated = _Ekf(dim_x=n, dim_z=dim_z)
+            gated.x, gated.P = x.copy(), p.copy()
+            assert gated.update_terms(z, hx, h, r, gate=0.5 * d2) == pytest.approx(d2, rel=1e-12)
+            assert np.array_equal(gated.x, x) and np.array_equal(gated.P, p)
+    # a singular innovation covariance is an infinite distance, never an update
+    sing = _Ekf(dim_x=2, dim_z=2)
+    sing.x, sing.P = np.zeros((2, 1)), np.zeros((2, 2))
+    assert sing.update_terms(np.ones((2, 1)), np.zeros((2, 1)), np.eye(2), np.zeros((2, 2)), gate=16.0) == math.inf
+    assert np.array_equal(sing.x, np.zeros((2, 1)))
+
+
+def test_running_median_is_numpys_median_of_the_window(rng):
+    from aim_mav.tracking.tracker import _RunningMedian
+
+    m = _RunningMedian(7)
+    xs = list(np.round(rng.uniform(0.0, 3.0, 60), 1))      # rounded: many ties
+    for k, x in enumerate(xs):
+        assert m.add(float(x)) == float(np.median(xs[max(0, k - 6) : k + 1]))
