@@ -32,7 +32,7 @@ import numpy as np
 
 from aim_mav.numeric import median_small
 from aim_mav.tracking.geometry import tangent_basis
-from aim_mav.tracking.iqr import iqr_inliers, wrap_pi
+from aim_mav.tracking.iqr import circular_mean_sum, tukey_inliers, wrap_pi
 
 __all__ = ["DoaWindowStats", "DoaHistory"]
 
@@ -63,6 +63,8 @@ class DoaHistory:
         self.cap = capacity
         self.t = np.full(capacity, np.nan)
         self.u = np.full((capacity, 3), np.nan)
+        self.az = np.full(capacity, np.nan)     # azimuth and elevation of u, once per sample
+        self.el = np.full(capacity, np.nan)
         self.q = np.zeros(capacity)
         self.sharp = np.full(capacity, np.nan)
         self.level = np.full(capacity, np.nan)
@@ -75,6 +77,11 @@ class DoaHistory:
         k = self.i
         self.t[k] = t_s
         self.u[k] = u_array if u_array is not None else np.nan
+        if u_array is not None:
+            self.az[k] = math.atan2(float(u_array[1]), float(u_array[0]))
+            self.el[k] = math.asin(max(-1.0, min(1.0, float(u_array[2]))))
+        else:
+            self.az[k] = self.el[k] = np.nan
         self.valid[k] = u_array is not None
         self.q[k] = quality if np.isfinite(quality) else 0.0
         self.sharp[k] = sharpness
@@ -100,22 +107,30 @@ class DoaHistory:
             return None
         u = self.u[idx]
         t = self.t[idx]
-        az = np.arctan2(u[:, 1], u[:, 0])
-        el = np.arcsin(np.clip(u[:, 2], -1.0, 1.0))
+        az = self.az[idx]
+        el = self.el[idx]
         sin_el0 = max(float(np.abs(u[:, 2]).sum()) / nk0, 0.1)
-        cos_el0 = max(float(np.sqrt(1.0 - min(sin_el0, 1.0) ** 2)), 0.1)
+        cos_el0 = max(math.sqrt(1.0 - min(sin_el0, 1.0) ** 2), 0.1)
         min_az, min_el = 1.35 * sigma_xy / cos_el0, 1.35 * sigma_xy / sin_el0
-        keep = iqr_inliers(az, k=iqr_k, circular=True, min_iqr=min_az) & iqr_inliers(el, k=iqr_k, min_iqr=min_el)
-        if keep.sum() < max(3, min_samples // 2):
-            keep = np.ones_like(keep)
+        # (the samples are finite: iqr_inliers' NaN handling is not needed)
+        ref_az = circular_mean_sum(az)
+        daz = wrap_pi(az - ref_az)
+        keep = tukey_inliers(daz, k=iqr_k, min_iqr=min_az) & tukey_inliers(el, k=iqr_k, min_iqr=min_el)
+        n_keep = int(np.count_nonzero(keep))
+        if n_keep < max(3, min_samples // 2):
+            keep[:] = True
+            n_keep = nk0
+        if n_keep < nk0:
+            # the fences and the trends are of the inliers (their own circular mean)
+            az, el, u, t = az[keep], el[keep], u[keep], t[keep]
+            ref_az = circular_mean_sum(az)
+            daz = wrap_pi(az - ref_az)
         # fences for the next sample (widened x2), used by is_inlier
-        ref_az = math.atan2(float(np.sin(az[keep]).sum()), float(np.cos(az[keep]).sum()))
-        daz = wrap_pi(az[keep] - ref_az)
-        self.fences = (ref_az, float(daz.min()), float(daz.max()), float(el[keep].min()), float(el[keep].max()),
+        self.fences = (ref_az, float(daz.min()), float(daz.max()), float(el.min()), float(el.max()),
                        min_az, min_el)
-        uk, tk = u[keep], t[keep]
+        uk, tk = u, t
         m = uk.sum(0)
-        m /= np.linalg.norm(m)
+        m /= math.sqrt(float(m.dot(m)))
         e_az, e_el = tangent_basis(m)
         x = np.stack([uk @ e_az, uk @ e_el], axis=1)           # small angles, rad
         sin_el = max(abs(float(m[2])), 0.1)
@@ -129,12 +144,14 @@ class DoaHistory:
         resid = xc - tc[:, None] * slope
         dof = max(nk - 2, 1)
         resid_rms = np.sqrt((resid**2).sum(0) / dof)
-        resid_ratio = float(np.sqrt(np.mean((resid_rms / sig) ** 2)))
+        r0, r1 = resid_rms / sig
+        resid_ratio = math.sqrt((r0 * r0 + r1 * r1) / 2.0)
         noise = np.maximum(sig, resid_rms)
         se = noise / math.sqrt(stt) if stt > 0 else np.full(2, np.inf)
         chi2 = float(((slope / se) ** 2).sum())
-        spread = float(np.sqrt((xc**2).sum(1).mean()))
-        spread_az = float(np.sqrt((xc[:, 0] ** 2).mean()))
+        xc2 = xc * xc
+        spread = math.sqrt(float(xc2.sum(1).sum()) / nk)
+        spread_az = math.sqrt(float(xc2[:, 0].sum()) / nk)
         # IQR-smoothed direction at the end of the window: mean of the last few inliers
         tail = max(3, min(7, nk))
         ut = uk[-tail:].sum(0)
@@ -164,7 +181,7 @@ class DoaHistory:
             mean_quality=float(self.q[idx].sum()) / nq,
             mean_sharpness=float(sh.sum()) / sh.size if sh.size else float("nan"),
             median_level_db=median_small(lev),
-            smoothed_unit=ut / np.linalg.norm(ut),
+            smoothed_unit=ut / math.sqrt(float(ut.dot(ut))),
             rate_az_rad_s=float(abs(sl_az) * cos_m),
             chi2_az=float((sl_az / se_az) ** 2),
             rate_el_rad_s=float(abs(slope[1])),

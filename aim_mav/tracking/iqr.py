@@ -45,19 +45,36 @@ def iqr_inliers(values: np.ndarray, *, k: float = 1.5, circular: bool = False, m
     """
     x = np.asarray(values, dtype=float)
     finite = np.isfinite(x)
-    nf = int(finite.sum())
+    nf = int(np.count_nonzero(finite))
     if nf < 4:
         return finite
-    if circular:
-        xf = x[finite] if nf < x.size else x
-        ref = math.atan2(float(np.sin(xf).sum()), float(np.cos(xf).sum()))
-        d = wrap_pi(x - ref)
-    else:
-        d = x
-    q1, q3 = _quartiles(d[finite] if nf < x.size else d)
-    iqr = max(q3 - q1, min_iqr)
+    every = nf == x.size
+    d = wrap_pi(x - circular_mean_sum(x if every else x[finite])) if circular else x
+    if every:
+        return tukey_inliers(d, k=k, min_iqr=min_iqr)
+    lo, hi = tukey_fences(d[finite], k=k, min_iqr=min_iqr)
     with np.errstate(invalid="ignore"):
-        return finite & (d >= q1 - k * iqr) & (d <= q3 + k * iqr)
+        return finite & (d >= lo) & (d <= hi)
+
+
+def circular_mean_sum(angle_rad: np.ndarray) -> float:
+    """``atan2(sum sin, sum cos)`` of finite angles: their circular mean (no empty check)."""
+    return math.atan2(float(np.sin(angle_rad).sum()), float(np.cos(angle_rad).sum()))
+
+
+def tukey_fences(d: np.ndarray, *, k: float = 1.5, min_iqr: float = 0.0) -> tuple[float, float]:
+    """``(Q1 - k IQR, Q3 + k IQR)`` of finite samples, the IQR floored at ``min_iqr``."""
+    q1, q3 = _quartiles(d)
+    iqr = max(q3 - q1, min_iqr)
+    return q1 - k * iqr, q3 + k * iqr
+
+
+def tukey_inliers(d: np.ndarray, *, k: float = 1.5, min_iqr: float = 0.0) -> np.ndarray:
+    """Mask of the finite samples ``d`` inside :func:`tukey_fences` (for an angle, ``d`` are the
+    deviations already wrapped about the circular mean): :func:`iqr_inliers` without the
+    NaN handling, for callers that have the deviations at hand."""
+    lo, hi = tukey_fences(d, k=k, min_iqr=min_iqr)
+    return (d >= lo) & (d <= hi)
 
 
 def _quartiles(x: np.ndarray) -> tuple[float, float]:

@@ -280,3 +280,33 @@ def test_running_median_is_numpys_median_of_the_window(rng):
     xs = list(np.round(rng.uniform(0.0, 3.0, 60), 1))      # rounded: many ties
     for k, x in enumerate(xs):
         assert m.add(float(x)) == float(np.median(xs[max(0, k - 6) : k + 1]))
+
+
+def test_doa_window_stats_trend_outliers_and_fences(rng):
+    from aim_mav.tracking.doa_window import DoaHistory
+    from aim_mav.tracking.geometry import unit_from_az_el
+
+    sigma = 0.012
+    rate = 0.2                                         # rad/s across azimuth, at 20 deg elevation
+    el0 = math.radians(20.0)
+    h = DoaHistory(64)
+    t = np.arange(16) * 0.05
+    bad = {4, 11}
+    for k, tk in enumerate(t):
+        az = 3.1 + rate * tk / math.cos(el0) + rng.normal(0.0, 0.2 * sigma)   # straddles +-pi
+        el = el0 + rng.normal(0.0, 0.2 * sigma)
+        if k in bad:
+            az += 0.5                                  # a reflection's azimuth
+        h.push(float(tk), unit_from_az_el(az, el), 1.0, 0.5, 60.0 + k)
+    s = h.stats(0.8, float(t[-1]), sigma)
+    assert s is not None and s.n == 14
+    assert s.outlier_frac == pytest.approx(2 / 16)
+    assert s.rate_az_rad_s == pytest.approx(rate, rel=0.05)
+    assert s.rate_el_rad_s < 0.02
+    assert s.chi2_az > 100.0
+    assert s.median_level_db == pytest.approx(67.5)
+    az_end = 3.1 + rate * t[-1] / math.cos(el0)
+    assert float(s.smoothed_unit @ unit_from_az_el(az_end - 3 * 0.05 * rate / math.cos(el0), el0)) > math.cos(0.01)
+    # the fences: the next DoA along the trend is in, the reflection's azimuth is out
+    assert h.is_inlier(unit_from_az_el(az_end + 0.05 * rate / math.cos(el0), el0))
+    assert not h.is_inlier(unit_from_az_el(az_end + 0.5, el0))
