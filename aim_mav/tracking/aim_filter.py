@@ -54,7 +54,18 @@ __all__ = ["AimFilter"]
 
 
 _DIRECT = np.ones(3)                    # the drone itself
+_EYE3 = np.eye(3)
 _MIRROR = np.array([1.0, 1.0, -1.0])    # its image in a horizontal mirror
+
+
+def _inv(s: np.ndarray) -> np.ndarray:
+    """``scipy.linalg.inv`` as filterpy calls it; a 1 x 1 matrix as ``1 / s`` (what LAPACK
+    computes for it, bit for bit), without scipy's per-call dispatch."""
+    if s.shape == (1, 1):
+        if s[0, 0] == 0.0:
+            raise np.linalg.LinAlgError("singular matrix")
+        return 1.0 / s
+    return scipy.linalg.inv(s, check_finite=False)
 
 
 class _Ekf(ExtendedKalmanFilter):
@@ -78,10 +89,10 @@ class _Ekf(ExtendedKalmanFilter):
         y = np.subtract(z, hx)
         d2 = 0.0
         if gate is None:
-            SI = scipy.linalg.inv(S, check_finite=False)
+            SI = _inv(S)
         else:
             try:
-                SI = scipy.linalg.inv(S, check_finite=False)
+                SI = _inv(S)
             except (np.linalg.LinAlgError, ValueError):
                 return math.inf
             d2 = float(np.dot(y.T, np.dot(SI, y))[0, 0])
@@ -212,18 +223,22 @@ class AimFilter:
                        sigma_xy: float, m: np.ndarray, z_offset_m: float) -> tuple:
         """Bearing terms of the point ``m * (p + v dt_i) + (0, 0, z_offset)`` (m: +-1 per axis),
         plus the unmirrored Jacobian d u_xy / d q."""
-        q = m * (self.position + self.velocity * dt_i_s)
+        direct = m is _DIRECT      # (m = 1 skipped: multiplying by 1.0 changes nothing)
+        q = self.position + self.velocity * dt_i_s
+        if not direct:
+            q = m * q
         q[2] += z_offset_m
         d = rotation.T @ (q - centre_m)
-        r = max(float(np.linalg.norm(d)), 0.05)
+        r = max(math.sqrt(float(d.dot(d))), 0.05)
         u = d / r
-        j0 = ((np.eye(3) - np.outer(u, u)) @ rotation.T / r)[:2]      # d u_xy / d q
-        j = j0 * m[None, :]
+        j0 = ((_EYE3 - u[:, None] * u[None, :]) @ rotation.T / r)[:2]      # d u_xy / d q
+        j = j0 if direct else j0 * m[None, :]
         h = np.zeros((2, self.n))
         h[:, :3] = j
         h[:, 3:6] = dt_i_s * j
         z = np.asarray(u_meas_array[:2], dtype=float).reshape(2, 1)
-        rr = np.eye(2) * sigma_xy**2
+        s2 = sigma_xy**2
+        rr = np.array([[s2, 0.0], [0.0, s2]])
         return z, u[:2].reshape(2, 1), h, rr, j0
 
     def azimuth_terms(self, centre_m: np.ndarray, rotation: np.ndarray, azimuth_rad: float, dt_i_s: float,
@@ -281,7 +296,7 @@ class AimFilter:
         Jacobian: dh/dp = -20 / ln(10) (p - c)^T / r^2, dh/dL0_k = 1. Returns False if gated out."""
         i = 6 + k
         d = self.position - centre_m
-        r = max(float(np.linalg.norm(d)), 0.3)
+        r = max(math.sqrt(float(d.dot(d))), 0.3)
         if not self.level_init[k]:
             self.ekf.x[i, 0] = level_db + 20.0 * math.log10(r)
             self.ekf.P[i, :] = 0.0

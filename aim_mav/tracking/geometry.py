@@ -15,6 +15,7 @@ which is why height must come from the dynamics, not from the elevation alone.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -34,6 +35,10 @@ __all__ = [
 
 def unit_from_az_el(azimuth_rad: float | np.ndarray, elevation_rad: float | np.ndarray) -> np.ndarray:
     """Unit vector(s) [..., 3] from azimuth (CCW from x) and elevation (above the xy plane)."""
+    if isinstance(azimuth_rad, float) and isinstance(elevation_rad, float):
+        # one direction (every DoA of every window): the same products, scalar math
+        ce = math.cos(elevation_rad)
+        return np.array([ce * math.cos(azimuth_rad), ce * math.sin(azimuth_rad), math.sin(elevation_rad)])
     az = np.asarray(azimuth_rad, dtype=float)
     el = np.asarray(elevation_rad, dtype=float)
     ce = np.cos(el)

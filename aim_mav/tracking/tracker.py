@@ -366,9 +366,12 @@ class Tracker:
         if tab is not None and (tab.shape[0] < 2 or np.any(np.diff(tab[:, 0]) <= 0)):
             raise TrackingError(f"TrackerConfig.el_bias_table_deg: expected (el_deg, bias_deg) pairs with increasing "
                                 f"el_deg, got {config.el_bias_table_deg!r}")
-        self._el_bias = None if tab is None else (tab[:, 0].copy(), tab[:, 1].copy())
+        self._el_bias = None if tab is None else (tab[:, 0].tolist(), tab[:, 1].tolist())
         self._z_hold: float | None = None
         self._route_normals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        # (segment, array id) -> azimuth, elevation and cos(elevation) of 41 points along the
+        # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
+        self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
         self._leg_speeds = _RunningMedian(400)
@@ -618,7 +621,7 @@ class Tracker:
         el = d.elevation_rad
         tab = self._el_bias
         if tab is not None:
-            el = el - math.radians(float(np.interp(math.degrees(el), tab[0], tab[1], left=0.0, right=0.0)))
+            el = el - math.radians(_interp_scalar(math.degrees(el), tab[0], tab[1]))
         return unit_from_az_el(d.azimuth_rad, el)
 
     def _raw_unit(self, ob: Observation) -> np.ndarray | None:
@@ -826,9 +829,9 @@ class Tracker:
 
     # ================================================================== aim step
     def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
-        ranges = {st.pose.id: float(np.linalg.norm(p - st.pose.centre_m)) for st, *_ in per}
+        ranges = {st.pose.id: _norm3(p - st.pose.centre_m) for st, *_ in per}
         if not ranges:
-            ranges = {k: float(np.linalg.norm(p - st.pose.centre_m)) for k, st in self.arrays.items()}
+            ranges = {k: _norm3(p - st.pose.centre_m) for k, st in self.arrays.items()}
         r_ref = min(ranges.values())
         return t_h - r_ref / self.c, ranges
 
@@ -1302,7 +1305,6 @@ class Tracker:
         if L - along > max(self.cfg.route_advance_m, 0.3 * L):
             self._route_cand, self._route_cand_n = -1, 0
             return
-        s = np.linspace(0.0, 1.0, 41)
         scores = np.zeros(hi - seg)
         n_b = 0
         zc = self._filter.mirror_z if self._filter is not None else None
@@ -1326,16 +1328,9 @@ class Tracker:
             el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
             sc = np.zeros(hi - seg)
             for j, k in enumerate(range(seg, hi)):
-                pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
-                if mirror:
-                    pts = pts.copy()
-                    pts[:, 2] = 2.0 * zc - pts[:, 2]
-                d = (pts - st.pose.centre_m) @ st.pose.rotation     # array frame
-                rh = np.hypot(d[:, 0], d[:, 1])
-                az = np.arctan2(d[:, 1], d[:, 0])
-                el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
+                az, el, cos_el = self._route_directions(k, st.pose, zc if mirror else None)
                 daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
-                e2 = (daz * np.cos(el)) ** 2 + ((el - el_m) / el_w) ** 2
+                e2 = (daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2
                 sc[j] = float(e2.min())
             if sc.min() > self.cfg.route_max_miss_rad**2:
                 continue        # points at neither segment: a wall's image, not the drone
@@ -1358,6 +1353,28 @@ class Tracker:
             self._route_seg = k_best
             self._seg_t = self._t_last
             self._route_cand, self._route_cand_n = -1, 0
+
+    def _route_directions(self, k: int, pose: ArrayPose, mirror_z_m: float | None
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Azimuth, elevation and cos(elevation) (array frame) of 41 points along route segment
+        ``k`` seen from ``pose``, or of their images in the ceiling at ``mirror_z_m``; the
+        direct ones are cached (the geometry is fixed)."""
+        key = (k, pose.id)
+        if mirror_z_m is None and key in self._route_dirs:
+            return self._route_dirs[key]
+        route = self._route
+        s = np.linspace(0.0, 1.0, 41)
+        pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
+        if mirror_z_m is not None:
+            pts[:, 2] = 2.0 * mirror_z_m - pts[:, 2]
+        d = (pts - pose.centre_m) @ pose.rotation     # array frame
+        rh = np.hypot(d[:, 0], d[:, 1])
+        az = np.arctan2(d[:, 1], d[:, 0])
+        el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
+        out = (az, el, np.cos(el))
+        if mirror_z_m is None:
+            self._route_dirs[key] = out
+        return out
 
     def _route_level(self) -> bool:
         """Is the drone on a level leg of a route aid? (the route then gives the height, and a
@@ -1473,7 +1490,7 @@ class Tracker:
         else:
             status = "coasting"
         los = any(u is not None and not nlos for st, ob, u, sm, nlos in per)
-        quality = float(np.clip(1.0 / (1.0 + sig**2), 0.0, 1.0) * (1.0 if los else 0.6))
+        quality = min(max(1.0 / (1.0 + sig**2), 0.0), 1.0) * (1.0 if los else 0.6)
         if status == "lost":
             quality = 0.0
         return Estimate(
@@ -1487,6 +1504,23 @@ class Tracker:
             status=status,
             reset_counter=self._resets,
         )
+
+
+def _interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:
+    """``np.interp(x, xp, fp, left=0.0, right=0.0)`` of one finite x, with numpy's arithmetic
+    (``slope * (x - xp[j]) + fp[j]``) but without its array dispatch (run once per DoA)."""
+    if x > xp[-1] or x < xp[0]:
+        return 0.0
+    j = bisect.bisect_right(xp, x) - 1          # xp[j] <= x < xp[j + 1]; the last knot at x == xp[-1]
+    if j == len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
+
+
+def _norm3(v: np.ndarray) -> float:
+    """|v| of a 1-d vector: what np.linalg.norm computes (sqrt of v . v), without its dispatch."""
+    return math.sqrt(float(v.dot(v)))
 
 
 def _inflate(f: AimFilter, factor: float, *, max_pos_m: float = 30.0, max_vel_m_s: float = 6.0) -> None:

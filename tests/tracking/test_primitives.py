@@ -310,3 +310,18 @@ def test_doa_window_stats_trend_outliers_and_fences(rng):
     # the fences: the next DoA along the trend is in, the reflection's azimuth is out
     assert h.is_inlier(unit_from_az_el(az_end + 0.05 * rate / math.cos(el0), el0))
     assert not h.is_inlier(unit_from_az_el(az_end + 0.5, el0))
+
+
+def test_scalar_helpers_match_numpy(rng):
+    from aim_mav.tracking.geometry import unit_from_az_el
+    from aim_mav.tracking.tracker import TrackerConfig, _interp_scalar
+
+    tab = np.asarray(TrackerConfig().el_bias_table_deg)
+    xp, fp = tab[:, 0].tolist(), tab[:, 1].tolist()
+    for x in np.concatenate([rng.uniform(-10.0, 80.0, 2000), tab[:, 0]]):
+        assert _interp_scalar(float(x), xp, fp) == float(np.interp(x, tab[:, 0], tab[:, 1], left=0.0, right=0.0))
+    az, el = rng.uniform(-np.pi, np.pi, 200), rng.uniform(-1.5, 1.5, 200)
+    many = unit_from_az_el(az, el)
+    one = np.array([unit_from_az_el(float(a), float(e)) for a, e in zip(az, el)])
+    assert np.max(np.abs(one - many)) < 1e-15
+    assert np.allclose(np.linalg.norm(one, axis=1), 1.0, atol=1e-15)
