@@ -133,6 +133,7 @@ class AimFilter:
         self.ekf.Q = np.zeros((self.n, self.n))
         self.ekf.B = np.zeros((self.n, 1))
         self._u = np.zeros((1, 1))
+        self._zupt_terms: dict[tuple[tuple[int, ...], float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.t_s = float(t_s)
         self.level_init = np.zeros(n_level, dtype=bool) if level_init is None else level_init.copy()
 
@@ -274,10 +275,15 @@ class AimFilter:
 
     def zero_velocity(self, axes: tuple[int, ...], sigma_m_s: float) -> None:
         """ZUPT on velocity components ``axes`` (0=vx, 1=vy, 2=vz)."""
-        h = np.zeros((len(axes), self.n))
-        for j, a in enumerate(axes):
-            h[j, 3 + a] = 1.0
-        self.update_linear(np.zeros(len(axes)), h, np.eye(len(axes)) * sigma_m_s**2)
+        terms = self._zupt_terms.get((axes, sigma_m_s))
+        if terms is None:       # (z, H, R) of this pseudo-measurement: fixed, built once
+            h = np.zeros((len(axes), self.n))
+            for j, a in enumerate(axes):
+                h[j, 3 + a] = 1.0
+            terms = self._zupt_terms[(axes, sigma_m_s)] = (np.zeros((len(axes), 1)), h,
+                                                           np.eye(len(axes)) * sigma_m_s**2)
+        z, h, rr = terms
+        self.ekf.update_terms(z, h @ self.ekf.x, h, rr)
 
     def speed(self, speed_m_s: float, sigma_m_s: float) -> None:
         """Horizontal speed |v_xy| (acoustic, eq. 3 integrated): h = |v_xy|,

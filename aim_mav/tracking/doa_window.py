@@ -61,28 +61,27 @@ class DoaHistory:
 
     def __init__(self, capacity: int = 64) -> None:
         self.cap = capacity
-        self.t = np.full(capacity, np.nan)
+        self.t = np.full(capacity, np.nan)      # time of each DoA; nan for a sample without one
         self.u = np.full((capacity, 3), np.nan)
         self.az = np.full(capacity, np.nan)     # azimuth and elevation of u, once per sample
         self.el = np.full(capacity, np.nan)
         self.q = np.zeros(capacity)
         self.sharp = np.full(capacity, np.nan)
         self.level = np.full(capacity, np.nan)
-        self.valid = np.zeros(capacity, dtype=bool)
         self.fences: tuple | None = None
         self.n = 0
         self.i = 0
+        self._orders: dict[tuple[int, int], np.ndarray] = {}   # (i, n) -> ring indices, oldest first
 
     def push(self, t_s: float, u_array: np.ndarray | None, quality: float, sharpness: float, level_db: float) -> None:
         k = self.i
-        self.t[k] = t_s
+        self.t[k] = t_s if u_array is not None else np.nan
         self.u[k] = u_array if u_array is not None else np.nan
         if u_array is not None:
             self.az[k] = math.atan2(float(u_array[1]), float(u_array[0]))
             self.el[k] = math.asin(max(-1.0, min(1.0, float(u_array[2]))))
         else:
             self.az[k] = self.el[k] = np.nan
-        self.valid[k] = u_array is not None
         self.q[k] = quality if np.isfinite(quality) else 0.0
         self.sharp[k] = sharpness
         self.level[k] = level_db
@@ -94,9 +93,10 @@ class DoaHistory:
         n = self.n
         if n == 0:
             return np.zeros(0, dtype=int)
-        idx = (self.i - n + np.arange(n)) % self.cap
-        ok = (self.t[idx] > t_now_s - window_s - 1e-9) & self.valid[idx]
-        return idx[ok]
+        idx = self._orders.get((self.i, n))
+        if idx is None:
+            idx = self._orders[(self.i, n)] = (self.i - n + np.arange(n)) % self.cap
+        return idx[self.t[idx] > t_now_s - window_s - 1e-9]      # (nan: no DoA, never inside)
 
     def stats(self, window_s: float, t_now_s: float, sigma_xy: float, *, iqr_k: float = 1.5,
               min_samples: int = 5) -> DoaWindowStats | None:
@@ -132,7 +132,9 @@ class DoaHistory:
         m = uk.sum(0)
         m /= math.sqrt(float(m.dot(m)))
         e_az, e_el = tangent_basis(m)
-        x = np.stack([uk @ e_az, uk @ e_el], axis=1)           # small angles, rad
+        x = np.empty((uk.shape[0], 2))                       # small angles, rad
+        x[:, 0] = uk @ e_az
+        x[:, 1] = uk @ e_el
         sin_el = max(abs(float(m[2])), 0.1)
         sig = np.array([sigma_xy, sigma_xy / sin_el])
         nk = x.shape[0]

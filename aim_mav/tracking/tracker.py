@@ -372,6 +372,8 @@ class Tracker:
         # (segment, array id) -> azimuth, elevation and cos(elevation) of 41 points along the
         # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
         self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._route_levels: dict[int, bool] = {}
+        self._route_rr = np.eye(2) * config.route_sigma_m**2
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
         self._leg_speeds = _RunningMedian(400)
@@ -903,7 +905,7 @@ class Tracker:
         for st, ob, u, sm, nlos in per:
             if u is None or nlos or not np.isfinite(ob.level_db):
                 continue
-            r = float(np.linalg.norm(f.position - st.pose.centre_m))
+            r = _norm3(f.position - st.pose.centre_m)
             if self._lev0 is None:
                 self._lev0 = [ob.level_db, r, r]
                 return 0.0
@@ -1008,7 +1010,7 @@ class Tracker:
                 if count and f.level_init[k_lev]:
                     # running mean of the level innovation: a held height that is wrong (a
                     # climb flown as a level leg) shows as a steady level disagreement
-                    r_l = max(float(np.linalg.norm(f.position - st.pose.centre_m)), 0.3)
+                    r_l = max(_norm3(f.position - st.pose.centre_m), 0.3)
                     res = ob.level_db - self._level_thrust_db() - (float(f.x[6 + k_lev]) - 20.0 * math.log10(r_l))
                     self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
                 f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
@@ -1151,12 +1153,12 @@ class Tracker:
     def _elevation_off(self, f: AimFilter, st: _ArrayState, u: np.ndarray, *, count_run: bool = True) -> bool:
         """Is the measured elevation more than ``el_gate_deg`` from the filter's (while the
         filter itself knows its elevation to better than a third of that)?"""
-        d = st.pose.rotation.T @ (f.position - st.pose.centre_m)
-        rh = math.hypot(float(d[0]), float(d[1]))
-        r = max(math.hypot(rh, float(d[2])), 0.1)
-        el_pred = math.atan2(float(d[2]), rh)
+        dx, dy, dz = (st.pose.rotation.T @ (f.position - st.pose.centre_m)).tolist()
+        rh = math.hypot(dx, dy)
+        r = max(math.hypot(rh, dz), 0.1)
+        el_pred = math.atan2(dz, rh)
         el_meas = math.asin(max(-1.0, min(1.0, float(u[2]))))
-        e_el = np.array([-math.sin(el_pred) * d[0] / max(rh, 1e-6), -math.sin(el_pred) * d[1] / max(rh, 1e-6),
+        e_el = np.array([-math.sin(el_pred) * dx / max(rh, 1e-6), -math.sin(el_pred) * dy / max(rh, 1e-6),
                          math.cos(el_pred)])
         e_site = st.pose.rotation @ e_el
         sig_el = math.sqrt(max(float(e_site @ f.P[:3, :3] @ e_site), 0.0)) / r
@@ -1381,8 +1383,12 @@ class Tracker:
         held height -- perhaps of a climb that was not heard -- must not fight it)"""
         if self._route is None:
             return False
-        d = self._route[self._route_seg + 1] - self._route[self._route_seg]
-        return abs(float(d[2])) < 0.05 * max(float(np.linalg.norm(d)), 1e-6)
+        seg = self._route_seg
+        level = self._route_levels.get(seg)
+        if level is None:
+            d = self._route[seg + 1] - self._route[seg]
+            level = self._route_levels[seg] = abs(float(d[2])) < 0.05 * max(float(np.linalg.norm(d)), 1e-6)
+        return level
 
     def _route_dwell_watch(self, f: AimFilter) -> None:
         """Learn how long the drone pauses at a route waypoint, from the waypoints it was heard
@@ -1436,7 +1442,7 @@ class Tracker:
             n1, n2, foot = self._segment_normal(f.position)
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
-            f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
+            f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
 
     # ================================================================== paper step
     def _paper_step(self, t_h: float, per, motion: Motion, heard: bool, a_z: float, dt: float) -> Estimate:
