@@ -126,8 +126,8 @@ class DoaHistory:
             ref_az = circular_mean_sum(az)
             daz = wrap_pi(az - ref_az)
         # fences for the next sample (widened x2), used by is_inlier
-        self.fences = (ref_az, float(daz.min()), float(daz.max()), float(el.min()), float(el.max()),
-                       min_az, min_el)
+        dl, el_l = daz.tolist(), el.tolist()
+        self.fences = (ref_az, min(dl), max(dl), min(el_l), max(el_l), min_az, min_el)
         uk, tk = u, t
         m = uk.sum(0)
         m /= math.sqrt(float(m.dot(m)))

@@ -63,8 +63,8 @@ def tangent_basis(u_array: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     both are perpendicular to ``u`` and to each other. Overhead (``|u_xy| -> 0``) the
     azimuth is undefined and the array x-axis is used as the reference.
     """
-    ux, uy, uz = u_array
-    rxy = np.hypot(ux, uy)
+    ux, uy, uz = (float(c) for c in u_array)
+    rxy = float(np.hypot(ux, uy))
     if rxy < 1e-9:
         ca, sa = 1.0, 0.0
     else:

@@ -79,14 +79,14 @@ def tukey_inliers(d: np.ndarray, *, k: float = 1.5, min_iqr: float = 0.0) -> np.
 
 def _quartiles(x: np.ndarray) -> tuple[float, float]:
     """Q1, Q3 with linear interpolation (numpy's default percentile method), finite input."""
-    s = np.sort(x)
-    n = s.size
+    s = np.sort(x).tolist()     # (Python floats: the same arithmetic, without numpy scalars)
+    n = len(s)
     out = []
     for q in (0.25, 0.75):
         pos = q * (n - 1)
         lo = int(pos)
         hi = min(lo + 1, n - 1)
-        out.append(float(s[lo] + (s[hi] - s[lo]) * (pos - lo)))
+        out.append(s[lo] + (s[hi] - s[lo]) * (pos - lo))
     return out[0], out[1]
 
 

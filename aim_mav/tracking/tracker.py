@@ -1302,7 +1302,7 @@ class Tracker:
         # the far leg as well as the near one)
         a, b = route[seg], route[seg + 1]
         ab = b - a
-        L = max(float(np.linalg.norm(ab)), 1e-6)
+        L = max(_norm3(ab), 1e-6)
         along = float((f_pos - a) @ ab) / L          # may exceed L: past the end
         if L - along > max(self.cfg.route_advance_m, 0.3 * L):
             self._route_cand, self._route_cand_n = -1, 0
@@ -1482,7 +1482,7 @@ class Tracker:
         status: TrackStatus
         silent_for = (t_h - self._last_heard) if self._last_heard is not None else float("inf")
         los_age = (t_h - self._last_los_t) if self._last_los_t is not None else float("inf")
-        sig = float(np.sqrt(max(np.trace(cov[:3, :3]), 0.0) / 3.0))
+        sig = math.sqrt(max(float(cov[:3, :3].trace()), 0.0) / 3.0)
         if silent_for > cfg.silence_lost_s or (los_age > cfg.lost_after_s and self._last_los_t is not None):
             status = "lost"
             self._lost = True
