@@ -202,7 +202,7 @@ class DoaHistory:
         ref_az, dmin, dmax, emin, emax, min_az, min_el = f
         az = math.atan2(float(u_array[1]), float(u_array[0]))
         el = math.asin(max(-1.0, min(1.0, float(u_array[2]))))
-        d = float(wrap_pi(az - ref_az))
+        d = math.pi - (math.pi - (az - ref_az)) % (2.0 * math.pi)      # wrap_pi of one float
         span_az = max(dmax - dmin, 2.0 * min_az)
         span_el = max(emax - emin, 2.0 * min_el)
         return (dmin - widen * span_az <= d <= dmax + widen * span_az) and (
