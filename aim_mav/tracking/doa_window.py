@@ -136,7 +136,7 @@ class DoaHistory:
         x[:, 0] = uk @ e_az
         x[:, 1] = uk @ e_el
         sin_el = max(abs(float(m[2])), 0.1)
-        sig = np.array([sigma_xy, sigma_xy / sin_el])
+        sig0, sig1 = sigma_xy, sigma_xy / sin_el      # expected noise across azimuth, along elevation
         nk = x.shape[0]
         tc = tk - float(tk.sum()) / nk
         stt = float(tc @ tc)
@@ -145,12 +145,16 @@ class DoaHistory:
         slope = (tc @ xc) / stt if stt > 0 else np.zeros(2)
         resid = xc - tc[:, None] * slope
         dof = max(nk - 2, 1)
-        resid_rms = np.sqrt((resid**2).sum(0) / dof)
-        r0, r1 = resid_rms / sig
+        # (the per-axis figures below as Python floats: the same IEEE operations)
+        rms0, rms1 = np.sqrt((resid * resid).sum(0) / dof).tolist()
+        sl0, sl1 = slope.tolist()
+        r0, r1 = rms0 / sig0, rms1 / sig1
         resid_ratio = math.sqrt((r0 * r0 + r1 * r1) / 2.0)
-        noise = np.maximum(sig, resid_rms)
-        se = noise / math.sqrt(stt) if stt > 0 else np.full(2, np.inf)
-        chi2 = float(((slope / se) ** 2).sum())
+        chi2 = 0.0
+        if stt > 0:
+            # (slope / se)^2 summed, se = max(expected noise, residual rms) / sqrt(stt)
+            c0, c1 = sl0 / (max(sig0, rms0) / math.sqrt(stt)), sl1 / (max(sig1, rms1) / math.sqrt(stt))
+            chi2 = c0 * c0 + c1 * c1
         xc2 = xc * xc
         spread = math.sqrt(float(xc2.sum(1).sum()) / nk)
         spread_az = math.sqrt(float(xc2[:, 0].sum()) / nk)
@@ -174,7 +178,7 @@ class DoaHistory:
         se_az = n_az / math.sqrt(stt) if stt > 0 else float("inf")
         return DoaWindowStats(
             n=int(nk),
-            rate_rad_s=float(math.hypot(slope[0], slope[1])),
+            rate_rad_s=math.hypot(sl0, sl1),
             chi2_rate=chi2,
             resid_ratio=resid_ratio,
             spread_rad=spread,
@@ -186,10 +190,10 @@ class DoaHistory:
             smoothed_unit=ut / math.sqrt(float(ut.dot(ut))),
             rate_az_rad_s=float(abs(sl_az) * cos_m),
             chi2_az=float((sl_az / se_az) ** 2),
-            rate_el_rad_s=float(abs(slope[1])),
+            rate_el_rad_s=abs(sl1),
             # elevation trend against the window's OWN residual scatter (floored at 0.3 deg):
             # the planar-array model sigma_xy / sin(el) is far too pessimistic near the plane
-            chi2_el=float(stt * (slope[1] / max(float(resid_rms[1]), 0.005)) ** 2) if stt > 0 else 0.0,
+            chi2_el=stt * (sl1 / max(rms1, 0.005)) ** 2 if stt > 0 else 0.0,
         )
 
     def is_inlier(self, u_array: np.ndarray, *, widen: float = 2.0) -> bool:
