@@ -368,7 +368,7 @@ class Tracker:
                                 f"el_deg, got {config.el_bias_table_deg!r}")
         self._el_bias = None if tab is None else (tab[:, 0].tolist(), tab[:, 1].tolist())
         self._z_hold: float | None = None
-        self._route_normals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._route_normals: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, float]] = {}
         # (segment, array id) -> azimuth, elevation and cos(elevation) of 41 points along the
         # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
         self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -1061,7 +1061,7 @@ class Tracker:
         if count and motion == "horizontal" and (used_los or used_az):
             # the speed of the legs flown with a direction measured (a deaf stretch's own
             # dead-reckoned speed, or a catch-up after one, must not feed back): the median
-            vh = float(np.hypot(*f.velocity[:2]))
+            vh = _speed_h(f)
             if vh > 0.3:
                 self._leg_speed = float(self._leg_speeds.add(vh))
 
@@ -1103,7 +1103,7 @@ class Tracker:
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- height hold (level flight keeps its altitude)
-        if (heard and cfg.height_hold_sigma_m > 0 and not np.isfinite(self.aids.altitude_at(t_e))
+        if (heard and cfg.height_hold_sigma_m > 0 and not math.isfinite(self.aids.altitude_at(t_e))
                 and not self._route_level()):
             self._height_hold(f, per, motion, count)
         # ---- aids
@@ -1273,11 +1273,12 @@ class Tracker:
         cached = self._route_normals.get(seg)
         if cached is None:
             n1, n2, _, _ = _route_normal(self._route, self._route[seg], seg, span=1)
-            cached = self._route_normals[seg] = (n1, n2)
-        a, b = self._route[seg], self._route[seg + 1]
-        ab = b - a
-        s = min(max(float((p - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0), 1.0)
-        return cached[0], cached[1], a + s * ab
+            ab = self._route[seg + 1] - self._route[seg]
+            cached = self._route_normals[seg] = (n1, n2, ab, max(float(ab @ ab), 1e-12))
+        n1, n2, ab, ab2 = cached
+        a = self._route[seg]
+        s = min(max(float((p - a) @ ab) / ab2, 0.0), 1.0)
+        return n1, n2, a + s * ab
 
     def _route_segment_from_bearings(self, per, f_pos: np.ndarray) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).
@@ -1395,7 +1396,7 @@ class Tracker:
         at: a stretch of horizontal speed below 0.25 m/s that ends (above 0.5 m/s) within
         1.5 m of an interior waypoint is one pause."""
         t = self._t_last
-        vh = float(np.hypot(*f.velocity[:2]))
+        vh = _speed_h(f)
         r = self._route
         if vh < 0.25:
             if self._still_since is None:
@@ -1417,7 +1418,7 @@ class Tracker:
     def _apply_aids(self, t_e: float, f: AimFilter, per=()) -> None:
         cfg = self.cfg
         z_alt = self.aids.altitude_at(t_e)
-        if np.isfinite(z_alt):
+        if math.isfinite(z_alt):
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
             self._route_segment_from_bearings(per, f.position)
@@ -1522,6 +1523,12 @@ def _interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:
         return fp[j]
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
     return slope * (x - xp[j]) + fp[j]
+
+
+def _speed_h(f: AimFilter) -> float:
+    """The filter's horizontal speed, ``np.hypot(vx, vy)`` (libm's hypot, as before)."""
+    vx, vy = f.ekf.x[3:5, 0].tolist()
+    return float(np.hypot(vx, vy))
 
 
 def _norm3(v: np.ndarray) -> float:
