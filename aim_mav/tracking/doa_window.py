@@ -32,7 +32,7 @@ import numpy as np
 
 from aim_mav.numeric import median_small
 from aim_mav.tracking.geometry import tangent_basis
-from aim_mav.tracking.iqr import iqr_inliers, wrap_pi
+from aim_mav.tracking.iqr import circular_mean_sum, tukey_inliers, wrap_pi
 
 __all__ = ["DoaWindowStats", "DoaHistory"]
 
@@ -61,21 +61,27 @@ class DoaHistory:
 
     def __init__(self, capacity: int = 64) -> None:
         self.cap = capacity
-        self.t = np.full(capacity, np.nan)
+        self.t = np.full(capacity, np.nan)      # time of each DoA; nan for a sample without one
         self.u = np.full((capacity, 3), np.nan)
+        self.az = np.full(capacity, np.nan)     # azimuth and elevation of u, once per sample
+        self.el = np.full(capacity, np.nan)
         self.q = np.zeros(capacity)
         self.sharp = np.full(capacity, np.nan)
         self.level = np.full(capacity, np.nan)
-        self.valid = np.zeros(capacity, dtype=bool)
         self.fences: tuple | None = None
         self.n = 0
         self.i = 0
+        self._orders: dict[tuple[int, int], np.ndarray] = {}   # (i, n) -> ring indices, oldest first
 
     def push(self, t_s: float, u_array: np.ndarray | None, quality: float, sharpness: float, level_db: float) -> None:
         k = self.i
-        self.t[k] = t_s
+        self.t[k] = t_s if u_array is not None else np.nan
         self.u[k] = u_array if u_array is not None else np.nan
-        self.valid[k] = u_array is not None
+        if u_array is not None:
+            self.az[k] = math.atan2(float(u_array[1]), float(u_array[0]))
+            self.el[k] = math.asin(max(-1.0, min(1.0, float(u_array[2]))))
+        else:
+            self.az[k] = self.el[k] = np.nan
         self.q[k] = quality if np.isfinite(quality) else 0.0
         self.sharp[k] = sharpness
         self.level[k] = level_db
@@ -87,9 +93,10 @@ class DoaHistory:
         n = self.n
         if n == 0:
             return np.zeros(0, dtype=int)
-        idx = (self.i - n + np.arange(n)) % self.cap
-        ok = (self.t[idx] > t_now_s - window_s - 1e-9) & self.valid[idx]
-        return idx[ok]
+        idx = self._orders.get((self.i, n))
+        if idx is None:
+            idx = self._orders[(self.i, n)] = (self.i - n + np.arange(n)) % self.cap
+        return idx[self.t[idx] > t_now_s - window_s - 1e-9]      # (nan: no DoA, never inside)
 
     def stats(self, window_s: float, t_now_s: float, sigma_xy: float, *, iqr_k: float = 1.5,
               min_samples: int = 5) -> DoaWindowStats | None:
@@ -100,26 +107,36 @@ class DoaHistory:
             return None
         u = self.u[idx]
         t = self.t[idx]
-        az = np.arctan2(u[:, 1], u[:, 0])
-        el = np.arcsin(np.clip(u[:, 2], -1.0, 1.0))
+        az = self.az[idx]
+        el = self.el[idx]
         sin_el0 = max(float(np.abs(u[:, 2]).sum()) / nk0, 0.1)
-        cos_el0 = max(float(np.sqrt(1.0 - min(sin_el0, 1.0) ** 2)), 0.1)
+        cos_el0 = max(math.sqrt(1.0 - min(sin_el0, 1.0) ** 2), 0.1)
         min_az, min_el = 1.35 * sigma_xy / cos_el0, 1.35 * sigma_xy / sin_el0
-        keep = iqr_inliers(az, k=iqr_k, circular=True, min_iqr=min_az) & iqr_inliers(el, k=iqr_k, min_iqr=min_el)
-        if keep.sum() < max(3, min_samples // 2):
-            keep = np.ones_like(keep)
+        # (the samples are finite: iqr_inliers' NaN handling is not needed)
+        ref_az = circular_mean_sum(az)
+        daz = wrap_pi(az - ref_az)
+        keep = tukey_inliers(daz, k=iqr_k, min_iqr=min_az) & tukey_inliers(el, k=iqr_k, min_iqr=min_el)
+        n_keep = int(np.count_nonzero(keep))
+        if n_keep < max(3, min_samples // 2):
+            keep[:] = True
+            n_keep = nk0
+        if n_keep < nk0:
+            # the fences and the trends are of the inliers (their own circular mean)
+            az, el, u, t = az[keep], el[keep], u[keep], t[keep]
+            ref_az = circular_mean_sum(az)
+            daz = wrap_pi(az - ref_az)
         # fences for the next sample (widened x2), used by is_inlier
-        ref_az = math.atan2(float(np.sin(az[keep]).sum()), float(np.cos(az[keep]).sum()))
-        daz = wrap_pi(az[keep] - ref_az)
-        self.fences = (ref_az, float(daz.min()), float(daz.max()), float(el[keep].min()), float(el[keep].max()),
-                       min_az, min_el)
-        uk, tk = u[keep], t[keep]
+        dl, el_l = daz.tolist(), el.tolist()
+        self.fences = (ref_az, min(dl), max(dl), min(el_l), max(el_l), min_az, min_el)
+        uk, tk = u, t
         m = uk.sum(0)
-        m /= np.linalg.norm(m)
+        m /= math.sqrt(float(m.dot(m)))
         e_az, e_el = tangent_basis(m)
-        x = np.stack([uk @ e_az, uk @ e_el], axis=1)           # small angles, rad
+        x = np.empty((uk.shape[0], 2))                       # small angles, rad
+        x[:, 0] = uk @ e_az
+        x[:, 1] = uk @ e_el
         sin_el = max(abs(float(m[2])), 0.1)
-        sig = np.array([sigma_xy, sigma_xy / sin_el])
+        sig0, sig1 = sigma_xy, sigma_xy / sin_el      # expected noise across azimuth, along elevation
         nk = x.shape[0]
         tc = tk - float(tk.sum()) / nk
         stt = float(tc @ tc)
@@ -128,13 +145,19 @@ class DoaHistory:
         slope = (tc @ xc) / stt if stt > 0 else np.zeros(2)
         resid = xc - tc[:, None] * slope
         dof = max(nk - 2, 1)
-        resid_rms = np.sqrt((resid**2).sum(0) / dof)
-        resid_ratio = float(np.sqrt(np.mean((resid_rms / sig) ** 2)))
-        noise = np.maximum(sig, resid_rms)
-        se = noise / math.sqrt(stt) if stt > 0 else np.full(2, np.inf)
-        chi2 = float(((slope / se) ** 2).sum())
-        spread = float(np.sqrt((xc**2).sum(1).mean()))
-        spread_az = float(np.sqrt((xc[:, 0] ** 2).mean()))
+        # (the per-axis figures below as Python floats: the same IEEE operations)
+        rms0, rms1 = np.sqrt((resid * resid).sum(0) / dof).tolist()
+        sl0, sl1 = slope.tolist()
+        r0, r1 = rms0 / sig0, rms1 / sig1
+        resid_ratio = math.sqrt((r0 * r0 + r1 * r1) / 2.0)
+        chi2 = 0.0
+        if stt > 0:
+            # (slope / se)^2 summed, se = max(expected noise, residual rms) / sqrt(stt)
+            c0, c1 = sl0 / (max(sig0, rms0) / math.sqrt(stt)), sl1 / (max(sig1, rms1) / math.sqrt(stt))
+            chi2 = c0 * c0 + c1 * c1
+        xc2 = xc * xc
+        spread = math.sqrt(float(xc2.sum(1).sum()) / nk)
+        spread_az = math.sqrt(float(xc2[:, 0].sum()) / nk)
         # IQR-smoothed direction at the end of the window: mean of the last few inliers
         tail = max(3, min(7, nk))
         ut = uk[-tail:].sum(0)
@@ -155,7 +178,7 @@ class DoaHistory:
         se_az = n_az / math.sqrt(stt) if stt > 0 else float("inf")
         return DoaWindowStats(
             n=int(nk),
-            rate_rad_s=float(math.hypot(slope[0], slope[1])),
+            rate_rad_s=math.hypot(sl0, sl1),
             chi2_rate=chi2,
             resid_ratio=resid_ratio,
             spread_rad=spread,
@@ -164,13 +187,13 @@ class DoaHistory:
             mean_quality=float(self.q[idx].sum()) / nq,
             mean_sharpness=float(sh.sum()) / sh.size if sh.size else float("nan"),
             median_level_db=median_small(lev),
-            smoothed_unit=ut / np.linalg.norm(ut),
+            smoothed_unit=ut / math.sqrt(float(ut.dot(ut))),
             rate_az_rad_s=float(abs(sl_az) * cos_m),
             chi2_az=float((sl_az / se_az) ** 2),
-            rate_el_rad_s=float(abs(slope[1])),
+            rate_el_rad_s=abs(sl1),
             # elevation trend against the window's OWN residual scatter (floored at 0.3 deg):
             # the planar-array model sigma_xy / sin(el) is far too pessimistic near the plane
-            chi2_el=float(stt * (slope[1] / max(float(resid_rms[1]), 0.005)) ** 2) if stt > 0 else 0.0,
+            chi2_el=stt * (sl1 / max(rms1, 0.005)) ** 2 if stt > 0 else 0.0,
         )
 
     def is_inlier(self, u_array: np.ndarray, *, widen: float = 2.0) -> bool:
@@ -183,7 +206,7 @@ class DoaHistory:
         ref_az, dmin, dmax, emin, emax, min_az, min_el = f
         az = math.atan2(float(u_array[1]), float(u_array[0]))
         el = math.asin(max(-1.0, min(1.0, float(u_array[2]))))
-        d = float(wrap_pi(az - ref_az))
+        d = math.pi - (math.pi - (az - ref_az)) % (2.0 * math.pi)      # wrap_pi of one float
         span_az = max(dmax - dmin, 2.0 * min_az)
         span_el = max(emax - emin, 2.0 * min_el)
         return (dmin - widen * span_az <= d <= dmax + widen * span_az) and (

@@ -15,6 +15,7 @@ which is why height must come from the dynamics, not from the elevation alone.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -34,6 +35,10 @@ __all__ = [
 
 def unit_from_az_el(azimuth_rad: float | np.ndarray, elevation_rad: float | np.ndarray) -> np.ndarray:
     """Unit vector(s) [..., 3] from azimuth (CCW from x) and elevation (above the xy plane)."""
+    if isinstance(azimuth_rad, float) and isinstance(elevation_rad, float):
+        # one direction (every DoA of every window): the same products, scalar math
+        ce = math.cos(elevation_rad)
+        return np.array([ce * math.cos(azimuth_rad), ce * math.sin(azimuth_rad), math.sin(elevation_rad)])
     az = np.asarray(azimuth_rad, dtype=float)
     el = np.asarray(elevation_rad, dtype=float)
     ce = np.cos(el)
@@ -58,8 +63,8 @@ def tangent_basis(u_array: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     both are perpendicular to ``u`` and to each other. Overhead (``|u_xy| -> 0``) the
     azimuth is undefined and the array x-axis is used as the reference.
     """
-    ux, uy, uz = u_array
-    rxy = np.hypot(ux, uy)
+    ux, uy, uz = (float(c) for c in u_array)
+    rxy = float(np.hypot(ux, uy))
     if rxy < 1e-9:
         ca, sa = 1.0, 0.0
     else:

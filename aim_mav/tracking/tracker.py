@@ -69,6 +69,7 @@ with a range error of tens of percent until the drone climbs, descends or comes 
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
@@ -276,6 +277,25 @@ class _ArrayState:
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
 
 
+class _RunningMedian:
+    """Median of the newest ``maxlen`` values, kept sorted as they arrive (the value
+    ``np.median`` of the same values gives, without sorting them on every window)."""
+
+    def __init__(self, maxlen: int) -> None:
+        self._fifo: deque[float] = deque(maxlen=maxlen)
+        self._sorted: list[float] = []
+
+    def add(self, x: float) -> float:
+        """Append ``x`` (dropping the oldest when full) and return the median."""
+        if len(self._fifo) == self._fifo.maxlen:
+            old = self._fifo[0]
+            del self._sorted[bisect.bisect_left(self._sorted, old)]
+        self._fifo.append(x)
+        bisect.insort(self._sorted, x)
+        s, n = self._sorted, len(self._sorted)
+        return s[n // 2] if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2.0
+
+
 @dataclass
 class _Line:
     t_s: float
@@ -346,17 +366,23 @@ class Tracker:
         if tab is not None and (tab.shape[0] < 2 or np.any(np.diff(tab[:, 0]) <= 0)):
             raise TrackingError(f"TrackerConfig.el_bias_table_deg: expected (el_deg, bias_deg) pairs with increasing "
                                 f"el_deg, got {config.el_bias_table_deg!r}")
-        self._el_bias = None if tab is None else (tab[:, 0].copy(), tab[:, 1].copy())
+        self._el_bias = None if tab is None else (tab[:, 0].tolist(), tab[:, 1].tolist())
         self._z_hold: float | None = None
-        self._route_normals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._route_normals: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, float]] = {}
+        # (segment, array id) -> azimuth, elevation and cos(elevation) of 41 points along the
+        # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
+        self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._route_levels: dict[int, bool] = {}
+        self._route_rr = np.eye(2) * config.route_sigma_m**2
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
-        self._leg_speeds: deque[float] = deque(maxlen=400)
+        self._leg_speeds = _RunningMedian(400)
         self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
         self._seg_t = -math.inf           # when the route segment last advanced
         self._still_since: float | None = None
         self._still_at = np.zeros(3)
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
+        self._dwell_s = 0.0               # ... their median
         self._lev_res = 0.0               # running level innovation of the LoS arrays (dB)
         self._img_used = False
         self._img_t = -math.inf           # last accepted ceiling-image bearing
@@ -597,7 +623,7 @@ class Tracker:
         el = d.elevation_rad
         tab = self._el_bias
         if tab is not None:
-            el = el - math.radians(float(np.interp(math.degrees(el), tab[0], tab[1], left=0.0, right=0.0)))
+            el = el - math.radians(_interp_scalar(math.degrees(el), tab[0], tab[1]))
         return unit_from_az_el(d.azimuth_rad, el)
 
     def _raw_unit(self, ob: Observation) -> np.ndarray | None:
@@ -805,9 +831,9 @@ class Tracker:
 
     # ================================================================== aim step
     def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
-        ranges = {st.pose.id: float(np.linalg.norm(p - st.pose.centre_m)) for st, *_ in per}
+        ranges = {st.pose.id: _norm3(p - st.pose.centre_m) for st, *_ in per}
         if not ranges:
-            ranges = {k: float(np.linalg.norm(p - st.pose.centre_m)) for k, st in self.arrays.items()}
+            ranges = {k: _norm3(p - st.pose.centre_m) for k, st in self.arrays.items()}
         r_ref = min(ranges.values())
         return t_h - r_ref / self.c, ranges
 
@@ -879,7 +905,7 @@ class Tracker:
         for st, ob, u, sm, nlos in per:
             if u is None or nlos or not np.isfinite(ob.level_db):
                 continue
-            r = float(np.linalg.norm(f.position - st.pose.centre_m))
+            r = _norm3(f.position - st.pose.centre_m)
             if self._lev0 is None:
                 self._lev0 = [ob.level_db, r, r]
                 return 0.0
@@ -961,7 +987,7 @@ class Tracker:
                 st.el_bad_fast -= cfg.el_bad_report_rate * st.el_bad_fast
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
-            nis = f.mahalanobis2(z, h, rr, hx)
+            nis = f.update_terms(z, hx, h, rr, gate_chi2=cfg.gate_chi2)     # (updates only inside the gate)
             nis_sum += min(nis, cfg.gate_chi2)
             if nis > cfg.gate_chi2:
                 if count:
@@ -978,14 +1004,13 @@ class Tracker:
             if count:
                 st.rejects = 0
                 st.n_accepted += 1
-            f.update_bearing(z, hx, h, rr)
             used_los = True
             if self._n_level and np.isfinite(ob.level_db):
                 k_lev = 2 * self._level_index[st.pose.id]
                 if count and f.level_init[k_lev]:
                     # running mean of the level innovation: a held height that is wrong (a
                     # climb flown as a level leg) shows as a steady level disagreement
-                    r_l = max(float(np.linalg.norm(f.position - st.pose.centre_m)), 0.3)
+                    r_l = max(_norm3(f.position - st.pose.centre_m), 0.3)
                     res = ob.level_db - self._level_thrust_db() - (float(f.x[6 + k_lev]) - 20.0 * math.log10(r_l))
                     self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
                 f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
@@ -1036,10 +1061,9 @@ class Tracker:
         if count and motion == "horizontal" and (used_los or used_az):
             # the speed of the legs flown with a direction measured (a deaf stretch's own
             # dead-reckoned speed, or a catch-up after one, must not feed back): the median
-            vh = float(np.hypot(*f.velocity[:2]))
+            vh = _speed_h(f)
             if vh > 0.3:
-                self._leg_speeds.append(vh)
-                self._leg_speed = float(np.median(self._leg_speeds))
+                self._leg_speed = float(self._leg_speeds.add(vh))
 
         # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
         # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
@@ -1079,7 +1103,7 @@ class Tracker:
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- height hold (level flight keeps its altitude)
-        if (heard and cfg.height_hold_sigma_m > 0 and not np.isfinite(self.aids.altitude_at(t_e))
+        if (heard and cfg.height_hold_sigma_m > 0 and not math.isfinite(self.aids.altitude_at(t_e))
                 and not self._route_level()):
             self._height_hold(f, per, motion, count)
         # ---- aids
@@ -1129,12 +1153,12 @@ class Tracker:
     def _elevation_off(self, f: AimFilter, st: _ArrayState, u: np.ndarray, *, count_run: bool = True) -> bool:
         """Is the measured elevation more than ``el_gate_deg`` from the filter's (while the
         filter itself knows its elevation to better than a third of that)?"""
-        d = st.pose.rotation.T @ (f.position - st.pose.centre_m)
-        rh = math.hypot(float(d[0]), float(d[1]))
-        r = max(math.hypot(rh, float(d[2])), 0.1)
-        el_pred = math.atan2(float(d[2]), rh)
+        dx, dy, dz = (st.pose.rotation.T @ (f.position - st.pose.centre_m)).tolist()
+        rh = math.hypot(dx, dy)
+        r = max(math.hypot(rh, dz), 0.1)
+        el_pred = math.atan2(dz, rh)
         el_meas = math.asin(max(-1.0, min(1.0, float(u[2]))))
-        e_el = np.array([-math.sin(el_pred) * d[0] / max(rh, 1e-6), -math.sin(el_pred) * d[1] / max(rh, 1e-6),
+        e_el = np.array([-math.sin(el_pred) * dx / max(rh, 1e-6), -math.sin(el_pred) * dy / max(rh, 1e-6),
                          math.cos(el_pred)])
         e_site = st.pose.rotation @ e_el
         sig_el = math.sqrt(max(float(e_site @ f.P[:3, :3] @ e_site), 0.0)) / r
@@ -1196,20 +1220,16 @@ class Tracker:
             return False
         z, hx, h, rr = f.image_bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                              self.cfg.ceiling_sigma_scale * self._sigma_xy(quality))
-        if f.mahalanobis2(z, h, rr, hx) > (self.cfg.gate_chi2 if quality >= self.cfg.min_doa_quality
-                                           else self.cfg.az_gate_chi2):
+        gate = self.cfg.gate_chi2 if quality >= self.cfg.min_doa_quality else self.cfg.az_gate_chi2
+        if f.update_terms(z, hx, h, rr, gate_chi2=gate) > gate:
             return False
-        f.update_bearing(z, hx, h, rr)
         self._img_used = True
         self._img_t = self._t_last
         return True
 
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
-        if f.mahalanobis2(z, h, rr, hx) > self.cfg.az_gate_chi2:
-            return False
-        f.update_linear_terms(z, hx, h, rr)
-        return True
+        return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2) <= self.cfg.az_gate_chi2
 
     def _height_hold(self, f: AimFilter, per, motion: Motion, count: bool) -> None:
         """Indoor drones hold their altitude between climbs: outside vertical flight the
@@ -1253,11 +1273,12 @@ class Tracker:
         cached = self._route_normals.get(seg)
         if cached is None:
             n1, n2, _, _ = _route_normal(self._route, self._route[seg], seg, span=1)
-            cached = self._route_normals[seg] = (n1, n2)
-        a, b = self._route[seg], self._route[seg + 1]
-        ab = b - a
-        s = min(max(float((p - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0), 1.0)
-        return cached[0], cached[1], a + s * ab
+            ab = self._route[seg + 1] - self._route[seg]
+            cached = self._route_normals[seg] = (n1, n2, ab, max(float(ab @ ab), 1e-12))
+        n1, n2, ab, ab2 = cached
+        a = self._route[seg]
+        s = min(max(float((p - a) @ ab) / ab2, 0.0), 1.0)
+        return n1, n2, a + s * ab
 
     def _route_segment_from_bearings(self, per, f_pos: np.ndarray) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).
@@ -1282,12 +1303,11 @@ class Tracker:
         # the far leg as well as the near one)
         a, b = route[seg], route[seg + 1]
         ab = b - a
-        L = max(float(np.linalg.norm(ab)), 1e-6)
+        L = max(_norm3(ab), 1e-6)
         along = float((f_pos - a) @ ab) / L          # may exceed L: past the end
         if L - along > max(self.cfg.route_advance_m, 0.3 * L):
             self._route_cand, self._route_cand_n = -1, 0
             return
-        s = np.linspace(0.0, 1.0, 41)
         scores = np.zeros(hi - seg)
         n_b = 0
         zc = self._filter.mirror_z if self._filter is not None else None
@@ -1311,16 +1331,9 @@ class Tracker:
             el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
             sc = np.zeros(hi - seg)
             for j, k in enumerate(range(seg, hi)):
-                pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
-                if mirror:
-                    pts = pts.copy()
-                    pts[:, 2] = 2.0 * zc - pts[:, 2]
-                d = (pts - st.pose.centre_m) @ st.pose.rotation     # array frame
-                rh = np.hypot(d[:, 0], d[:, 1])
-                az = np.arctan2(d[:, 1], d[:, 0])
-                el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
+                az, el, cos_el = self._route_directions(k, st.pose, zc if mirror else None)
                 daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
-                e2 = (daz * np.cos(el)) ** 2 + ((el - el_m) / el_w) ** 2
+                e2 = (daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2
                 sc[j] = float(e2.min())
             if sc.min() > self.cfg.route_max_miss_rad**2:
                 continue        # points at neither segment: a wall's image, not the drone
@@ -1344,20 +1357,46 @@ class Tracker:
             self._seg_t = self._t_last
             self._route_cand, self._route_cand_n = -1, 0
 
+    def _route_directions(self, k: int, pose: ArrayPose, mirror_z_m: float | None
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Azimuth, elevation and cos(elevation) (array frame) of 41 points along route segment
+        ``k`` seen from ``pose``, or of their images in the ceiling at ``mirror_z_m``; the
+        direct ones are cached (the geometry is fixed)."""
+        key = (k, pose.id)
+        if mirror_z_m is None and key in self._route_dirs:
+            return self._route_dirs[key]
+        route = self._route
+        s = np.linspace(0.0, 1.0, 41)
+        pts = route[k][None, :] + s[:, None] * (route[k + 1] - route[k])[None, :]
+        if mirror_z_m is not None:
+            pts[:, 2] = 2.0 * mirror_z_m - pts[:, 2]
+        d = (pts - pose.centre_m) @ pose.rotation     # array frame
+        rh = np.hypot(d[:, 0], d[:, 1])
+        az = np.arctan2(d[:, 1], d[:, 0])
+        el = np.arctan2(d[:, 2], np.maximum(rh, 1e-6))
+        out = (az, el, np.cos(el))
+        if mirror_z_m is None:
+            self._route_dirs[key] = out
+        return out
+
     def _route_level(self) -> bool:
         """Is the drone on a level leg of a route aid? (the route then gives the height, and a
         held height -- perhaps of a climb that was not heard -- must not fight it)"""
         if self._route is None:
             return False
-        d = self._route[self._route_seg + 1] - self._route[self._route_seg]
-        return abs(float(d[2])) < 0.05 * max(float(np.linalg.norm(d)), 1e-6)
+        seg = self._route_seg
+        level = self._route_levels.get(seg)
+        if level is None:
+            d = self._route[seg + 1] - self._route[seg]
+            level = self._route_levels[seg] = abs(float(d[2])) < 0.05 * max(float(np.linalg.norm(d)), 1e-6)
+        return level
 
     def _route_dwell_watch(self, f: AimFilter) -> None:
         """Learn how long the drone pauses at a route waypoint, from the waypoints it was heard
         at: a stretch of horizontal speed below 0.25 m/s that ends (above 0.5 m/s) within
         1.5 m of an interior waypoint is one pause."""
         t = self._t_last
-        vh = float(np.hypot(*f.velocity[:2]))
+        vh = _speed_h(f)
         r = self._route
         if vh < 0.25:
             if self._still_since is None:
@@ -1372,20 +1411,21 @@ class Tracker:
                 if (abs(a[2]) < 0.5 * np.linalg.norm(a) and abs(b[2]) < 0.5 * np.linalg.norm(b)
                         and np.linalg.norm(r[k] - f.position) < 1.5 and np.linalg.norm(r[k] - self._still_at) < 1.5):
                     self._dwells.append(min(t - self._still_since, 10.0))
+                    self._dwell_s = float(np.median(self._dwells))
                     break
             self._still_since = None
 
     def _apply_aids(self, t_e: float, f: AimFilter, per=()) -> None:
         cfg = self.cfg
         z_alt = self.aids.altitude_at(t_e)
-        if np.isfinite(z_alt):
+        if math.isfinite(z_alt):
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
             self._route_segment_from_bearings(per, f.position)
             deaf = not any(u is not None or (sm is not None and nlos) for st, ob, u, sm, nlos in per)
             if not deaf:
                 self._route_dwell_watch(f)
-            dwell = float(np.median(self._dwells)) if self._dwells else 0.0
+            dwell = self._dwell_s
             if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell:
                 # deaf at a waypoint: the drone pauses there as long as it did at the
                 # waypoints it was heard at
@@ -1403,7 +1443,7 @@ class Tracker:
             n1, n2, foot = self._segment_normal(f.position)
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
-            f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, np.eye(2) * cfg.route_sigma_m**2)
+            f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
 
     # ================================================================== paper step
     def _paper_step(self, t_h: float, per, motion: Motion, heard: bool, a_z: float, dt: float) -> Estimate:
@@ -1443,7 +1483,7 @@ class Tracker:
         status: TrackStatus
         silent_for = (t_h - self._last_heard) if self._last_heard is not None else float("inf")
         los_age = (t_h - self._last_los_t) if self._last_los_t is not None else float("inf")
-        sig = float(np.sqrt(max(np.trace(cov[:3, :3]), 0.0) / 3.0))
+        sig = math.sqrt(max(float(cov[:3, :3].trace()), 0.0) / 3.0)
         if silent_for > cfg.silence_lost_s or (los_age > cfg.lost_after_s and self._last_los_t is not None):
             status = "lost"
             self._lost = True
@@ -1457,7 +1497,7 @@ class Tracker:
         else:
             status = "coasting"
         los = any(u is not None and not nlos for st, ob, u, sm, nlos in per)
-        quality = float(np.clip(1.0 / (1.0 + sig**2), 0.0, 1.0) * (1.0 if los else 0.6))
+        quality = min(max(1.0 / (1.0 + sig**2), 0.0), 1.0) * (1.0 if los else 0.6)
         if status == "lost":
             quality = 0.0
         return Estimate(
@@ -1471,6 +1511,29 @@ class Tracker:
             status=status,
             reset_counter=self._resets,
         )
+
+
+def _interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:
+    """``np.interp(x, xp, fp, left=0.0, right=0.0)`` of one finite x, with numpy's arithmetic
+    (``slope * (x - xp[j]) + fp[j]``) but without its array dispatch (run once per DoA)."""
+    if x > xp[-1] or x < xp[0]:
+        return 0.0
+    j = bisect.bisect_right(xp, x) - 1          # xp[j] <= x < xp[j + 1]; the last knot at x == xp[-1]
+    if j == len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
+
+
+def _speed_h(f: AimFilter) -> float:
+    """The filter's horizontal speed, ``np.hypot(vx, vy)`` (libm's hypot, as before)."""
+    vx, vy = f.ekf.x[3:5, 0].tolist()
+    return float(np.hypot(vx, vy))
+
+
+def _norm3(v: np.ndarray) -> float:
+    """|v| of a 1-d vector: what np.linalg.norm computes (sqrt of v . v), without its dispatch."""
+    return math.sqrt(float(v.dot(v)))
 
 
 def _inflate(f: AimFilter, factor: float, *, max_pos_m: float = 30.0, max_vel_m_s: float = 6.0) -> None:

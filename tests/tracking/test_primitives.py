@@ -216,3 +216,112 @@ def test_triangulate_window_from_observations():
     assert triangulate_window(arrays, obs[:1]) is None          # one bearing: no intersection
     with pytest.raises(TrackingError, match="unknown array id 'zz'"):
         triangulate_window(arrays[:1], [Observation(0.0, "zz", None, DoaEstimate(0.0, 0.5, 0.9))])
+
+
+def test_thrust_calibration_median_follows_every_hover_window(rng):
+    # s_hover_hz2 is cached between add_hover calls: it must still be the median of all of them
+    cal = ThrustCalibration(DRONE, min_windows=5, window=20)
+    s_h = 4 * 332.0**2
+    added = []
+    for _ in range(40):
+        s = s_h * (1.0 + rng.normal(0.0, 0.004))
+        before = len(added)
+        if cal.calibrated and abs(s / cal.s_hover_hz2 - 1.0) > 0.02:
+            continue
+        cal.add_hover(s)
+        added.append(s)
+        assert len(added) == before + 1
+        if cal.calibrated:
+            assert cal.s_hover_hz2 == float(np.median(added[-20:]))
+
+
+# ---------------------------------------------------------------- filter plumbing
+def test_ekf_update_terms_is_filterpys_update_bit_for_bit(rng):
+    from filterpy.kalman import ExtendedKalmanFilter
+
+    from aim_mav.tracking.aim_filter import _Ekf
+
+    n = 9
+    for dim_z in (1, 2, 3):
+        for _ in range(20):
+            a = rng.normal(size=(n, n))
+            p = a @ a.T + 0.1 * np.eye(n)
+            x = rng.normal(size=(n, 1))
+            h = rng.normal(size=(dim_z, n))
+            hx = h @ x + rng.normal(0.0, 0.01, (dim_z, 1))
+            z = hx + rng.normal(0.0, 0.5, (dim_z, 1))
+            r = np.diag(rng.uniform(0.01, 1.0, dim_z))
+            ref = ExtendedKalmanFilter(dim_x=n, dim_z=dim_z)
+            ref.x, ref.P = x.copy(), p.copy()
+            ref.update(z, HJacobian=lambda _x: h, Hx=lambda _x: hx, R=r)
+            ours = _Ekf(dim_x=n, dim_z=dim_z)
+            ours.x, ours.P = x.copy(), p.copy()
+            d2 = ours.update_terms(z, hx, h, r, gate=math.inf)
+            assert np.array_equal(ours.x, ref.x) and np.array_equal(ours.P, ref.P)
+            y = z - hx
+            s = h @ p @ h.T + r
+            assert d2 == pytest.approx(float((y.T @ np.linalg.solve(s, y))[0, 0]), rel=1e-9)
+            # outside the gate: d2 returned, state untouched
+            gated = _Ekf(dim_x=n, dim_z=dim_z)
+            gated.x, gated.P = x.copy(), p.copy()
+            assert gated.update_terms(z, hx, h, r, gate=0.5 * d2) == pytest.approx(d2, rel=1e-12)
+            assert np.array_equal(gated.x, x) and np.array_equal(gated.P, p)
+    # a singular innovation covariance is an infinite distance, never an update
+    sing = _Ekf(dim_x=2, dim_z=2)
+    sing.x, sing.P = np.zeros((2, 1)), np.zeros((2, 2))
+    assert sing.update_terms(np.ones((2, 1)), np.zeros((2, 1)), np.eye(2), np.zeros((2, 2)), gate=16.0) == math.inf
+    assert np.array_equal(sing.x, np.zeros((2, 1)))
+
+
+def test_running_median_is_numpys_median_of_the_window(rng):
+    from aim_mav.tracking.tracker import _RunningMedian
+
+    m = _RunningMedian(7)
+    xs = list(np.round(rng.uniform(0.0, 3.0, 60), 1))      # rounded: many ties
+    for k, x in enumerate(xs):
+        assert m.add(float(x)) == float(np.median(xs[max(0, k - 6) : k + 1]))
+
+
+def test_doa_window_stats_trend_outliers_and_fences(rng):
+    from aim_mav.tracking.doa_window import DoaHistory
+    from aim_mav.tracking.geometry import unit_from_az_el
+
+    sigma = 0.012
+    rate = 0.2                                         # rad/s across azimuth, at 20 deg elevation
+    el0 = math.radians(20.0)
+    h = DoaHistory(64)
+    t = np.arange(16) * 0.05
+    bad = {4, 11}
+    for k, tk in enumerate(t):
+        az = 3.1 + rate * tk / math.cos(el0) + rng.normal(0.0, 0.2 * sigma)   # straddles +-pi
+        el = el0 + rng.normal(0.0, 0.2 * sigma)
+        if k in bad:
+            az += 0.5                                  # a reflection's azimuth
+        h.push(float(tk), unit_from_az_el(az, el), 1.0, 0.5, 60.0 + k)
+    s = h.stats(0.8, float(t[-1]), sigma)
+    assert s is not None and s.n == 14
+    assert s.outlier_frac == pytest.approx(2 / 16)
+    assert s.rate_az_rad_s == pytest.approx(rate, rel=0.05)
+    assert s.rate_el_rad_s < 0.02
+    assert s.chi2_az > 100.0
+    assert s.median_level_db == pytest.approx(67.5)
+    az_end = 3.1 + rate * t[-1] / math.cos(el0)
+    assert float(s.smoothed_unit @ unit_from_az_el(az_end - 3 * 0.05 * rate / math.cos(el0), el0)) > math.cos(0.01)
+    # the fences: the next DoA along the trend is in, the reflection's azimuth is out
+    assert h.is_inlier(unit_from_az_el(az_end + 0.05 * rate / math.cos(el0), el0))
+    assert not h.is_inlier(unit_from_az_el(az_end + 0.5, el0))
+
+
+def test_scalar_helpers_match_numpy(rng):
+    from aim_mav.tracking.geometry import unit_from_az_el
+    from aim_mav.tracking.tracker import TrackerConfig, _interp_scalar
+
+    tab = np.asarray(TrackerConfig().el_bias_table_deg)
+    xp, fp = tab[:, 0].tolist(), tab[:, 1].tolist()
+    for x in np.concatenate([rng.uniform(-10.0, 80.0, 2000), tab[:, 0]]):
+        assert _interp_scalar(float(x), xp, fp) == float(np.interp(x, tab[:, 0], tab[:, 1], left=0.0, right=0.0))
+    az, el = rng.uniform(-np.pi, np.pi, 200), rng.uniform(-1.5, 1.5, 200)
+    many = unit_from_az_el(az, el)
+    one = np.array([unit_from_az_el(float(a), float(e)) for a, e in zip(az, el)])
+    assert np.max(np.abs(one - many)) < 1e-15
+    assert np.allclose(np.linalg.norm(one, axis=1), 1.0, atol=1e-15)
