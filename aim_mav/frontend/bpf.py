@@ -153,6 +153,9 @@ def _floor(p: np.ndarray, bin_hz: float, lo_bin: int, hi_bin: int, *, padded: bo
     return np.maximum(floor, 1e-300)
 
 
+_PM1 = np.array([-1, 0, 1])
+
+
 def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_hz: float, snr_db: float) -> Peaks:
     """Local maxima of ``p`` in [lo_hz, hi_hz] at least ``snr_db`` above the floor."""
     lo = max(1, int(lo_hz / bin_hz))
@@ -164,7 +167,7 @@ def find_peaks(p: np.ndarray, bin_hz: float, n_window: int, *, lo_hz: float, hi_
     z = mid / floor[lo:hi]
     ok = (mid > left) & (mid >= right) & (z >= 10 ** (snr_db / 10))
     k = np.nonzero(ok)[0] + lo
-    la, lb, lc = np.log(p[k - 1] + 1e-300), np.log(p[k] + 1e-300), np.log(p[k + 1] + 1e-300)
+    la, lb, lc = np.log(p[k[:, None] + _PM1] + 1e-300).T
     den = la - 2 * lb + lc
     delta = np.where(den < 0, 0.5 * (la - lc) / np.where(den < 0, den, -1.0), 0.0)
     delta = np.minimum(np.maximum(delta, -0.5), 0.5)
