@@ -25,18 +25,19 @@ Direction: least squares over all pairs of ``D v = -c tau`` with ``D`` the rows
 ``tan(alpha) = tau_42 / tau_31``, ``sin(phi) = (c/d) sqrt(tau_42^2 + tau_31^2)``
 (:func:`doa_eq2`; tested equal to :func:`ls_doa`).
 
-SRP-PHAT refinement (on by default; it earns its cost, tools/bench_doa.py: ~0.3 ms more
-per frame than least squares alone for a 5-10x smaller per-frame error, 0.1-0.5 deg
-instead of 1-5 deg): the steered response power of all pairs over the 1-12 kHz band,
-``J(v) = sum_ij R_ij(tau_ij(v))``, starts from the best point of a coarse grid over the
-in-plane direction (``|v| <= 1``, step 0.08, the GCC tables read by linear
-interpolation; ``DoaConfig.ls_start`` adds the least-squares answer as a candidate: on
-the tools/bench_doa.py frames it chose a start in 42 % of frames but moved no frame's
-answer by 0.01 deg, for ~0.1 ms per frame), then is maximised by Newton steps in ``v`` with exact
-derivatives of the continuous GCC (no fine grid, no interpolation bias). Above the
-per-pair aliasing limits the joint response still has one peak near the start, so the
-higher harmonics and the rotor broadband sharpen the direction, and a reflection that
-misleads a few pairs' peaks does not move the joint maximum much.
+SRP-PHAT refinement (on by default; it earns its cost, tools/bench_doa.py: a 5-10x
+smaller per-frame error than least squares alone, 0.1-0.5 deg instead of 1-5 deg): the
+steered response power of all pairs over the 1-12 kHz band, ``J(v) = sum_ij
+R_ij(tau_ij(v))``, starts from the best point of a coarse grid over the in-plane
+direction (``|v| <= 1``, step 0.08, the GCC tables read by linear interpolation;
+``DoaConfig.ls_start`` adds the least-squares answer as a candidate: on the
+tools/bench_doa.py frames it was the better start in 42 % of frames but moved no frame's
+answer by 0.01 deg, for a quarter of the DoA's time), then is maximised by Newton steps in
+``v`` with exact derivatives of the continuous GCC (no fine grid, no interpolation bias;
+a last step shorter than ~0.1 deg is taken on the quadratic model without evaluating J
+again). Above the per-pair aliasing limits the joint response still has one peak near
+the start, so the higher harmonics and the rotor broadband sharpen the direction, and a
+reflection that misleads a few pairs' peaks does not move the joint maximum much.
 
 Echo cancellation (on by default, :class:`EchoCanceller`): before the spectra, the two
 strongest discrete echoes 2-12 ms after the direct sound (a ceiling above a low drone, a
