@@ -580,7 +580,14 @@ class DoaEstimator:
                 return None
             p0, p1 = self.pairs[sel, 0], self.pairs[sel, 1]
             cw, ml, cn, d = self.coarse_w[sel], self.max_lag[sel], self.coarse_norm[sel], self.diff_m[sel]
-        c_hat = _phat(spec[p0] * np.conj(spec[p1]), self.config.phat_beta)
+        if self.config.phat_beta == 1.0:
+            # PHAT whitens each pair: C_ij / |C_ij| = X^_i conj(X^_j), X^ = X / |X|; whitening
+            # the channels first touches n_mics rows instead of n_pairs
+            mag = np.abs(spec)
+            xh = spec * (1.0 / (mag + (1e-6 * float(mag.max()) + 1e-30)))
+            c_hat = xh[p0] * np.conj(xh[p1])
+        else:
+            c_hat = _phat(spec[p0] * np.conj(spec[p1]), self.config.phat_beta)
         srp = self.config.method == "srp"
         # per-pair peaks, band-limited below each pair's aliasing limit (and, for the SRP
         # grid, the fine band's lag table: both from one matrix product)
