@@ -32,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--manifest", default=None, help="an existing recording instead of rendering --scenario")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--mode", choices=["aim", "paper"], default="aim")
+    ap.add_argument("--cli", action="store_true", help="also time the `aim-mav track` command end to end")
     args = ap.parse_args(argv)
 
     from aim_mav.audio import open_recording
@@ -75,6 +76,17 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| front end + tracker | {np.median(fe + tr):.2f} | {np.percentile(fe + tr, 90):.2f} | (bar 3 ms for one array) |")
     print(f"real-time factor (read + front end + tracker): {rec.duration_s / wall:.1f}x wall, "
           f"{rec.duration_s / cpu:.1f}x CPU (bar 15x on one core)")
+    if args.cli:
+        import subprocess
+        import sys
+
+        out = Path(tempfile.mkdtemp()) / "track.csv"
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "aim_mav.cli", "track", str(manifest), "-o", str(out), "--mode", args.mode],
+                       check=True, capture_output=True)
+        cli_s = time.perf_counter() - t0
+        print(f"`aim-mav track` end to end (interpreter start, imports, read, track, CSV): {cli_s:.1f} s for "
+              f"{rec.duration_s:.1f} s of audio, {rec.duration_s / cli_s:.1f}x real time")
     return 0
 
 
