@@ -17,7 +17,10 @@ started moving has not moved yet, so the first few hundred ms of a climb or a ho
 leg look "stable". The thrust excess tells them apart: a climb/descent starts with
 ``|S/S_h - 1|`` of several percent at a single peak, and a horizontal start tilts the drone
 (``S/S_h > 1`` with several peaks) while a pure yaw keeps ``S = S_h``. The hint only
-overrides "stable" and is off in the paper's mode.
+overrides "stable" and is off in the paper's mode. The tilt hint reads the median of the
+last ``ratio_windows`` ratios: a one-window BPF glitch (S off by tens of %) in the mean
+called the in-place yaws of the turn flight horizontal, and the sequence rule then held
+that through the whole yaw.
 
 Sequence rule: basic motions follow one another through hover, so a horizontal leg does
 not turn into a yaw without a single-peak (braked, hovering) moment in between; a leg
@@ -63,7 +66,7 @@ class MotionConfig:
     hold_windows: int = 3
     thrust_hint: bool = True
     vertical_ratio: float = 0.008     # |S/S_h - 1| above this at one peak: climbing/descending
-    ratio_windows: int = 3            # the hint uses the mean thrust ratio of this many windows
+    ratio_windows: int = 3            # the hint uses the mean (tilt: median) thrust ratio of this many windows
     tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
     sequence_rule: bool = True        # horizontal -> yaw only through hover (the drone brakes first)
     azimuth_rule: bool = True         # a moving azimuth is horizontal flight, whatever the peak count
@@ -115,7 +118,7 @@ class MotionClassifier:
             excess = sum(self._ratios) / len(self._ratios) - 1.0
             if n_peaks < 2 and abs(excess) > c.vertical_ratio:
                 doa_stable = False
-            elif n_peaks >= 2 and excess > c.tilt_ratio:
+            elif n_peaks >= 2 and sorted(self._ratios)[len(self._ratios) // 2] > 1.0 + c.tilt_ratio:
                 doa_stable = False
         return classify_table1(n_peaks, doa_stable)
 
