@@ -84,7 +84,8 @@ _FULL_SCALE = {"int16": 32768.0, "int32": 2147483648.0, "float32": 1.0}
 class CaptureWindow:
     """One window of one array.
 
-    ``frame`` [shape=(n_mics, n_window)] float64 full scale, mics in geometry order.
+    ``frame`` [shape=(n_mics, n_window)] float32 full scale, mics in geometry order (what
+    the front end computes in; int16 and int32 samples scale exactly enough: 24 bits).
     ``t_s`` is the window centre on the capture clock; ``index`` counts windows of this
     array (a gap shows as a jump). ``after_gap`` marks the first window after a
     :class:`CaptureGap` (its ``t_s`` is not one hop after the previous window's).
@@ -507,8 +508,8 @@ class ArrayCapture:
         captured, self._rec_hint = ring.arrival_of(start + self.n_window, self._rec_hint)
         self._next_start = start + self.n_hop
         t_s = (self._clock_offset + start + 0.5 * self.n_window) / self.sample_rate_hz
-        out = frame.astype(np.float64)
-        out *= self._scale
+        out = frame.astype(np.float32)
+        out *= np.float32(self._scale)
         w = CaptureWindow(self.array_id, self._index, t_s, out, captured, time.monotonic(), self._after_gap)
         self._after_gap = False
         self._index += 1

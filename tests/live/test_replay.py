@@ -71,8 +71,9 @@ def test_replayed_flight_is_captured_as_recorded(portaudio, flight, tmp_path, fe
     for w, (t_file, x_file) in zip(wins, iter_frames(wav[list(arr.placement.channels)], m.sample_rate_hz)):
         assert w.t_s == pytest.approx(t_file, abs=1e-9)      # the recording's clock
         x_live = w.frame * k
-        # int16 quantisation: within half an LSB (plus float rounding)
-        assert np.max(np.abs(x_live - x_file)) <= 0.5 * lsb * (1 + 1e-6)
+        # int16 quantisation: within half an LSB, plus the rounding of float32 capture frames
+        # (2^-24 of each value, twice: the sample and its scaling)
+        assert np.max(np.abs(x_live - x_file)) <= 0.5 * lsb + 2.0**-23 * np.max(np.abs(x_file))
         o_live, o_file = fe_live.process(w.t_s, x_live), fe_file.process(t_file, x_file)
         if o_live.doa is not None and o_file.doa is not None:
             az_live.append(o_live.doa.azimuth_rad)
