@@ -552,6 +552,7 @@ class DoaEstimator:
         # all pairs live (the usual case): the lag mask and the stacked (coarse, fine) band
         # weights of the one GCC-table product, precomputed
         self._mask_all = _lag_mask(self.lmax, self.max_lag)
+        self._spans_all = _spans_plane(self.diff_m)
         self._tables_w_all = np.stack([self.coarse_w, np.broadcast_to(self.fine_mask, self.coarse_w.shape)]).astype(np.complex64)
 
     def spectra(self, frame: np.ndarray, *, dc_free: bool = False) -> np.ndarray:
@@ -592,8 +593,8 @@ class DoaEstimator:
         # per-pair peaks, band-limited below each pair's aliasing limit (and, for the SRP
         # grid, the fine band's lag table: both from one matrix product)
         if srp and not self.config.ls_start:
-            if not every_pair and not _spans_plane(d):
-                return None
+            if not (self._spans_all if every_pair else _spans_plane(d)):
+                return None   # (a line array: no direction in the plane)
             v = self._grid_start(gcc_table(c_hat[:, self.fine], self._lag_exp_fine), sel, None)
         else:
             if not srp:

@@ -148,3 +148,14 @@ def test_least_squares_start_changes_no_direction(six_mic_scenes):
             a, b = grid.estimate(grid.spectra(fr)), both.estimate(both.spectra(fr))
             assert synth.angle_error_deg(a.azimuth_rad, np.degrees(b.azimuth_rad)) < 0.05
             assert abs(np.degrees(a.elevation_rad - b.elevation_rad)) < 0.05
+
+
+def test_a_line_array_gives_no_direction(rng):
+    """Collinear microphones cannot resolve a direction in the plane: no estimate, not a guess."""
+    g = load_geometry("respeaker_6mic")
+    line = np.zeros((4, 3))
+    line[:, 0] = [-0.045, -0.015, 0.015, 0.045]
+    g_line = type(g)("line4", line, 4, (0, 1, 2, 3))
+    est = DoaEstimator(g_line, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=2400)
+    x = synth.render(rng, line, synth.direction(30.0, 20.0) * 4.0, fs=FS, duration_s=0.05, c=C)
+    assert est.estimate(est.spectra(x)) is None
