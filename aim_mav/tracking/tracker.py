@@ -59,7 +59,12 @@ observations in five ways the default mode now handles, each measured on tuning 
   (median of samples while the position is known, then a filter state) and such DoAs become
   full bearings on the image point (:meth:`Tracker._ceiling_update`, gated, no quality
   floor); a route is then followed through deaf stretches at the median speed of the legs
-  flown with a direction measured, pausing at waypoints as long as at the heard ones.
+  flown with a direction measured, pausing at waypoints as long as at the heard ones;
+* deeper behind an obstacle every DoA falls below the quality floor, but the median azimuth
+  of a second of them still points at the drone (the path over the obstacle's top keeps the
+  azimuth): when no other DoA is usable it gives a gated azimuth update, and on a route,
+  when it keeps disagreeing with the dead-reckoned progress (a pause at a corner was not
+  heard), the track snaps to where that azimuth meets the route (:meth:`Tracker._weak_update`).
 
 Honest limits: with one planar array range is the weak direction. It comes from the
 vertical dynamics, the level, the elevation (poor near the array plane) and the aids; a
@@ -189,6 +194,15 @@ class TrackerConfig:
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
     reflect_az_sigma_rad: float = 0.035    # azimuth-only update of such a window
     nlos_az_sigma_rad: float = 0.06        # azimuth-only update of an NLoS array
+    # weak azimuths: deep behind an obstacle every window's DoA is below min_doa_quality, yet
+    # their median over a second still points at the drone (the path over the obstacle's top
+    # keeps the azimuth); used only when no other DoA is
+    weak_az: bool = True
+    weak_window_s: float = 1.0
+    weak_min_n: int = 12                   # ... windows with a DoA in that second
+    weak_max_iqr_deg: float = 30.0         # ... agreeing this well (interquartile range)
+    weak_update_every: int = 5             # one update per this many windows (medians overlap)
+    weak_relock_n: int = 3                 # on a route: this many rejections in a row, on the route, snap to it
     az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
@@ -261,7 +275,7 @@ class TrackerSummary:
 
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
-                 "n_accepted", "el_bad_fast")
+                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -275,6 +289,9 @@ class _ArrayState:
         self.n_accepted = 0             # LoS bearings of this array the filter accepted
         self.el_bad_fast = 0.0          # the same share at the reporting rate (los_by_array)
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
+        self.weak: deque[tuple[float, float]] = deque()  # (t, azimuth) of DoAs below the quality floor
+        self.weak_k = 0        # windows since the last weak-azimuth update
+        self.weak_rej = 0      # weak azimuths gated out in a row (on the route)
 
 
 class _RunningMedian:
@@ -436,6 +453,8 @@ class Tracker:
         for ob in observations:
             st = self.arrays[ob.array_id]
             u = self._doa_unit(ob)
+            if u is None and self.cfg.weak_az:
+                self._weak_push(st, t_h, ob)
             inlier = True
             if u is not None:
                 inlier = st.hist.is_inlier(u) if self.cfg.use_iqr else True
@@ -1050,6 +1069,11 @@ class Tracker:
                         st.el_bad += cfg.el_bad_rate * ((1.0 if off else 0.0) - st.el_bad)
                         st.el_bad_fast += cfg.el_bad_report_rate * ((1.0 if off else 0.0) - st.el_bad_fast)
                     used_az |= ok and st.el_bad >= 0.5 and not st.nlos.nlos
+            if not used_az and cfg.weak_az:
+                for st, ob, u, sm, nlos in per:
+                    if u is None and sm is None:
+                        r_i = ranges.get(st.pose.id, 1.0)
+                        self._weak_update(f, st, t_h, (t_h - r_i / self.c) - t_e, count)
             if used_az:
                 p[:3, :3] -= np.eye(3) * cfg.q_coast_pos * max(dt_pred, 0.0)
             # the NLoS level still follows spreading, offset by the obstacle's loss
@@ -1227,6 +1251,110 @@ class Tracker:
         self._img_t = self._t_last
         return True
 
+    def _weak_push(self, st: _ArrayState, t_h: float, ob: Observation) -> None:
+        """Keep the azimuth of a DoA below the quality floor (the newest ``weak_window_s``)."""
+        d = ob.doa
+        if d is not None and math.isfinite(d.azimuth_rad) and math.isfinite(d.elevation_rad):
+            st.weak.append((t_h, float(d.azimuth_rad)))
+        while st.weak and st.weak[0][0] < t_h - self.cfg.weak_window_s:
+            st.weak.popleft()
+
+    def _weak_azimuth(self, st: _ArrayState, t_h: float) -> tuple[float, float] | None:
+        """(median azimuth, its sigma) of the weak DoAs of the last ``weak_window_s``, or None
+        when too few or too scattered. Circular: deviations from the mean direction."""
+        cfg = self.cfg
+        while st.weak and st.weak[0][0] < t_h - cfg.weak_window_s:
+            st.weak.popleft()
+        n = len(st.weak)
+        if n < cfg.weak_min_n:
+            return None
+        az = np.fromiter((a for _, a in st.weak), float, n)
+        mean = math.atan2(float(np.sin(az).sum()), float(np.cos(az).sum()))
+        dev = (az - mean + math.pi) % (2.0 * math.pi) - math.pi
+        q25, q50, q75 = np.percentile(dev, (25.0, 50.0, 75.0))
+        iqr = float(q75 - q25)
+        if iqr > math.radians(cfg.weak_max_iqr_deg):
+            return None
+        # the median's rms is 1.25 sigma / sqrt(n), sigma = IQR / 1.349; doubled because the
+        # medians of successive updates share most of their windows
+        return mean + float(q50), max(cfg.nlos_az_sigma_rad, 1.85 * iqr / math.sqrt(n))
+
+    def _weak_update(self, f: AimFilter, st: _ArrayState, t_h: float, dt_i: float, count: bool) -> None:
+        """A gated azimuth update from the weak DoAs' median, every ``weak_update_every``
+        windows. On a route, ``weak_relock_n`` rejections in a row whose ray meets the current
+        or the next segment mean the dead-reckoned progress along the route is what is wrong
+        (the drone paused, or flew slower, while deaf): the track snaps to that point."""
+        cfg = self.cfg
+        if count:
+            st.weak_k += 1
+        if st.weak_k < cfg.weak_update_every:
+            return
+        weak = self._weak_azimuth(st, t_h)
+        if weak is None:
+            return
+        st.weak_k = 0
+        az, sigma = weak
+        if self._azimuth_update(f, st, az, dt_i, sigma):
+            st.weak_rej = 0
+            return
+        if self._route is None:
+            return
+        hit = self._route_ray_point(st.pose, az, sigma, f.position)
+        if hit is None:
+            st.weak_rej = 0
+            return
+        st.weak_rej += 1
+        if st.weak_rej < cfg.weak_relock_n:
+            return
+        st.weak_rej = 0
+        seg, p, along_sigma = hit
+        t = self._route[seg + 1] - self._route[seg]
+        t = t / max(_norm3(t), 1e-9)
+        x = f.ekf.x
+        x[0:3, 0] = p
+        x[3:6, 0] = t * float(x[3:6, 0] @ t)
+        pp = f.ekf.P
+        pp[:6, :] = 0.0
+        pp[:, :6] = 0.0
+        pp[0:3, 0:3] = np.outer(t, t) * along_sigma**2 + (np.eye(3) - np.outer(t, t)) * cfg.route_sigma_m**2
+        pp[3:6, 3:6] = np.eye(3) * 0.5**2
+        if seg != self._route_seg:
+            self._route_seg = seg
+            self._seg_t = self._t_last
+            self._route_cand, self._route_cand_n = -1, 0
+        self._resets += 1
+
+    def _route_ray_point(self, pose: ArrayPose, az_rad: float, sigma_rad: float, f_pos: np.ndarray
+                         ) -> tuple[int, np.ndarray, float] | None:
+        """Where the horizontal ray at azimuth ``az_rad`` (array frame) from ``pose`` meets the
+        current or the next level route segment (plan view, within the segment): (segment,
+        point, sigma along the segment for ``sigma_rad``), the hit nearest ``f_pos``; None
+        when neither is met or the ray grazes the segment."""
+        route = self._route
+        c = pose.centre_m
+        d = pose.to_site(np.array([math.cos(az_rad), math.sin(az_rad), 0.0]))[:2]
+        best = None
+        for k in range(self._route_seg, min(self._route_seg + 2, route.shape[0] - 1)):
+            a, b = route[k], route[k + 1]
+            ab = (b - a)[:2]
+            L = math.hypot(float(ab[0]), float(ab[1]))
+            if L < 1e-6 or abs(float(b[2] - a[2])) > 0.05 * L:
+                continue
+            # c + r d = a + s ab
+            m = np.array([[d[0], -ab[0]], [d[1], -ab[1]]])
+            det = float(np.linalg.det(m))
+            sin_inc = abs(det) / L
+            if sin_inc < 0.25:
+                continue
+            r, s_ab = np.linalg.solve(m, (a - c)[:2])
+            if r <= 0.0 or not (-0.05 <= s_ab <= 1.05):
+                continue
+            p = a + min(max(float(s_ab), 0.0), 1.0) * (b - a)
+            dist = _norm3(p - f_pos)
+            if best is None or dist < best[0]:
+                best = (dist, k, p, sigma_rad * float(r) / sin_inc)
+        return None if best is None else best[1:]
+
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
         return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2) <= self.cfg.az_gate_chi2
@@ -1345,6 +1473,12 @@ class Tracker:
                 self._seg_t = self._t_last
             return
         k_best = seg + int(np.argmin(scores))
+        if (k_best == seg and along >= L - 0.5
+                and scores[1] - scores[0] <= n_b * self.cfg.bearing_sigma_rad**2):
+            # at the waypoint the bearings cannot tell the end of this leg from the start of
+            # the next, and where the route turns back (an out-and-back leg) they never will:
+            # reaching the end is what advances
+            k_best = seg + 1
         if k_best <= seg:
             self._route_cand, self._route_cand_n = -1, 0
             return

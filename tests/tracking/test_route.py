@@ -1,0 +1,42 @@
+"""Route aid: progress along a route whose legs turn back on themselves.
+
+An out-and-back leg (the warehouse flight goes into region C and back the same way) ends at
+a waypoint where the bearings fit the outbound leg's end and the return leg's start equally
+well, and keep fitting the outbound leg all the way back: only reaching the waypoint can
+advance the route. Without that the track stayed on the outbound leg and the route held it
+there when the drone turned onto the next one (warehouse tuning render: 5.8 m mean error).
+
+Figures when the tolerances were set (seed below): mean 3-D error on the last leg 0.07 m;
+1.02 m when the segment is not advanced at the turning point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aim_mav.tracking import Aids, Tracker, TrackerConfig
+from tests.tracking.synth import Seg, build_truth, placement, synthesize
+
+SEED = 20261219
+START = (2.0, 2.0, 0.3)
+ROUTE = (START, (2.0, 2.0, 1.5), (10.0, 2.0, 1.5), (2.0, 2.0, 1.5), (2.0, 9.0, 1.5))
+
+
+def test_an_out_and_back_leg_advances_the_route_at_its_turning_point():
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
+            Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0),
+            Seg("horizontal", 9.0, move_m=(-8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0),
+            Seg("horizontal", 8.0, move_m=(0.0, 7.0), ramp_s=1.2), Seg("hover", 2.0)]
+    truth = build_truth(START, segs)
+    # far along the legs' line: its bearings barely tell one end of the leg from the other
+    run = synthesize(truth, [placement("a1", (-14.0, 3.0, 0.05))], np.random.default_rng(SEED))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s,
+                  aids=Aids(takeoff_m=START, route_m=ROUTE), config=TrackerConfig(el_bias_table_deg=()))
+    last_leg = []
+    for obs in run.windows:
+        e = trk.update(obs[0].t_s, obs)
+        if e is not None and e.t_s > 28.0:
+            last_leg.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
+    assert len(last_leg) > 150
+    assert np.mean(last_leg) < 0.5
+    assert trk._route_seg == len(ROUTE) - 2

@@ -1,0 +1,85 @@
+"""Weak azimuths: deep behind an obstacle every DoA falls below the quality floor, yet the
+median azimuth over a second still points at the drone (the path over the obstacle's top
+keeps the azimuth). On a route the tracker otherwise dead-reckons along the legs at the leg
+speed and runs ahead of a drone that pauses at the corners; the weak azimuths pull it back,
+and where they keep disagreeing with the dead-reckoned point, snap it onto the route.
+
+Figures when the tolerances were set (seed below): 10 m square flown with 2 s pauses at the
+corners, route and take-off aids, LoS until 14 s then every DoA at quality 0 with 6 deg
+azimuth noise and 20 % uniform outliers: mean 3-D error after 14 s 0.67 m with weak
+azimuths, 6.0 m without (dead reckoning runs ahead at each pause, 10 m by the end). Uniformly
+random weak DoAs instead: 6.0 m both ways (never used: their interquartile range is far above
+30 deg).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from aim_mav.records import DoaEstimate
+from aim_mav.tracking import Aids, Tracker, TrackerConfig
+from tests.tracking.synth import Seg, build_truth, placement, synthesize
+
+SEED = 20261218
+DEAF_FROM_S = 14.0
+ROUTE = ((2.0, 2.0, 0.3), (2.0, 2.0, 1.5), (12.0, 2.0, 1.5), (12.0, 12.0, 1.5), (2.0, 12.0, 1.5), (2.0, 2.0, 1.5))
+
+
+def _flight():
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0)]
+    for d in [(10.0, 0.0), (0.0, 10.0), (-10.0, 0.0), (0.0, -10.0)]:
+        segs += [Seg("horizontal", 11.0, move_m=d, ramp_s=1.2), Seg("hover", 2.0)]
+    return build_truth(ROUTE[0], segs)
+
+
+def _weak_run(random_azimuth: bool):
+    """LoS until DEAF_FROM_S, then every DoA has quality 0: the true azimuth with 6 deg noise
+    and 20 % outliers (or, ``random_azimuth``, uniformly random), the elevation meaningless."""
+    truth = _flight()
+    arr = placement("a1", (7.0, -1.0, 0.05))
+    rng = np.random.default_rng(SEED)
+    run = synthesize(truth, [arr], rng)
+    c = np.asarray(arr.position_m, float)
+    for w, obs in enumerate(run.windows):
+        ob = obs[0]
+        if ob.doa is None or ob.t_s < DEAF_FROM_S:
+            continue
+        d = arr.rotation.T @ (truth.at(run.t_emit_s[w, 0]) - c)
+        az = float(np.arctan2(d[1], d[0])) + rng.normal(0.0, np.radians(6.0))
+        if random_azimuth or rng.random() < 0.2:
+            az = rng.uniform(-np.pi, np.pi)
+        obs[0] = dataclasses.replace(ob, doa=DoaEstimate(azimuth_rad=az, elevation_rad=rng.uniform(0.0, 1.2),
+                                                         quality=0.0, sharpness=1.0, residual_s=1e-4),
+                                     level_db=ob.level_db - 15.0)
+    return run, Aids(takeoff_m=ROUTE[0], route_m=ROUTE)
+
+
+def _track(run, aids, **cfg):
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids,
+                  config=TrackerConfig(el_bias_table_deg=(), **cfg))
+    err = []
+    for obs in run.windows:
+        e = trk.update(obs[0].t_s, obs)
+        if e is not None and e.t_s > DEAF_FROM_S:
+            err.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
+    return trk, np.array(err)
+
+
+def test_weak_azimuths_hold_a_route_through_pauses_the_dead_reckoning_misses():
+    run, aids = _weak_run(random_azimuth=False)
+    trk, err = _track(run, aids)
+    trk_off, err_off = _track(run, aids, weak_az=False)
+    assert len(err) == len(err_off) > 850          # an estimate every window, deaf or not
+    assert err.mean() < 1.0
+    assert err.mean() < 0.3 * err_off.mean()
+    # at least one snap onto the route, counted as a jump (reset_counter)
+    assert trk.summary().resets > trk_off.summary().resets
+
+
+def test_scattered_weak_azimuths_are_not_used():
+    run, aids = _weak_run(random_azimuth=True)
+    _, err = _track(run, aids)
+    _, err_off = _track(run, aids, weak_az=False)
+    assert np.allclose(err, err_off)
