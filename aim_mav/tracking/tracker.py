@@ -1473,11 +1473,10 @@ class Tracker:
                 self._seg_t = self._t_last
             return
         k_best = seg + int(np.argmin(scores))
-        if (k_best == seg and along >= L - 0.5
-                and scores[1] - scores[0] <= n_b * self.cfg.bearing_sigma_rad**2):
-            # at the waypoint the bearings cannot tell the end of this leg from the start of
-            # the next, and where the route turns back (an out-and-back leg) they never will:
-            # reaching the end is what advances
+        if k_best == seg and along >= L - 0.5 and self._route_turns_back(seg):
+            # the route turns back on itself here (an out-and-back leg): the bearings fit
+            # the return leg exactly as well as this one, all the way back, so reaching
+            # the end is what advances
             k_best = seg + 1
         if k_best <= seg:
             self._route_cand, self._route_cand_n = -1, 0
@@ -1490,6 +1489,12 @@ class Tracker:
             self._route_seg = k_best
             self._seg_t = self._t_last
             self._route_cand, self._route_cand_n = -1, 0
+
+    def _route_turns_back(self, k: int) -> bool:
+        """Does route segment ``k + 1`` run back along segment ``k`` (within ~25 deg)?"""
+        a, b, c = self._route[k], self._route[k + 1], self._route[k + 2]
+        u, w = b - a, c - b
+        return float(u @ w) < -0.9 * _norm3(u) * _norm3(w)
 
     def _route_directions(self, k: int, pose: ArrayPose, mirror_z_m: float | None
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
