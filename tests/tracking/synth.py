@@ -317,3 +317,28 @@ def climbing_turning_flight(*, start=(2.0, 2.0, 0.3)) -> Truth:
         Seg("horizontal", 6.0, move_m=(0.0, -5.0), ramp_s=1.2), Seg("hover", 1.5),
     ]
     return build_truth(start, segs)
+
+
+def square_flight(start_m: tuple[float, float, float] = (2.0, 2.0, 0.3)) -> Truth:
+    """Take-off, a climb of 1.2 m, then a 10 m square flown leg by leg (11 s each) with 2 s
+    pauses at the corners."""
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0)]
+    for d in [(10.0, 0.0), (0.0, 10.0), (-10.0, 0.0), (0.0, -10.0)]:
+        segs += [Seg("horizontal", 11.0, move_m=d, ramp_s=1.2), Seg("hover", 2.0)]
+    return build_truth(start_m, segs)
+
+
+def track_errors(run: SynthRun, aids, *, after_s: float, **config):
+    """(tracker, 3-D errors of its estimates after ``after_s``) for ``run`` tracked with
+    ``aids`` and TrackerConfig(**config), the elevation-bias table off (the synthesized DoAs
+    have none)."""
+    from aim_mav.tracking import Tracker, TrackerConfig
+
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids,
+                  config=TrackerConfig(el_bias_table_deg=(), **config))
+    err = []
+    for obs in run.windows:
+        e = trk.update(obs[0].t_s, obs)
+        if e is not None and e.t_s > after_s:
+            err.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
+    return trk, np.array(err)

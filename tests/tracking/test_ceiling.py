@@ -17,9 +17,9 @@ import dataclasses
 import numpy as np
 
 from aim_mav.records import DoaEstimate
-from aim_mav.tracking import Aids, Tracker, TrackerConfig
+from aim_mav.tracking import Aids
 from aim_mav.tracking.aim_filter import AimFilter
-from tests.tracking.synth import Seg, build_truth, placement, synthesize
+from tests.tracking.synth import placement, square_flight, synthesize, track_errors
 
 SEED = 20261217
 CEILING_M = 4.0
@@ -46,16 +46,9 @@ def test_image_bearing_jacobian_matches_finite_differences():
     assert np.allclose(h[:, :6], num, atol=1e-6)
 
 
-def _flight():
-    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0)]
-    for d in [(10.0, 0.0), (0.0, 10.0), (-10.0, 0.0), (0.0, -10.0)]:
-        segs += [Seg("horizontal", 11.0, move_m=d, ramp_s=1.2), Seg("hover", 2.0)]
-    return build_truth((2.0, 2.0, 0.3), segs)
-
-
 def _image_run(garbage: bool):
     """LoS until 14 s, then every DoA is the ceiling image (``garbage``: uniformly random from 40 s on)."""
-    truth = _flight()
+    truth = square_flight()
     arr = placement("a1", (7.0, -1.0, 0.05))
     rng = np.random.default_rng(SEED)
     run = synthesize(truth, [arr], rng)
@@ -80,14 +73,7 @@ def _image_run(garbage: bool):
 
 
 def _track(run, aids, t0=15.0, **cfg):
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids,
-                  config=TrackerConfig(el_bias_table_deg=(), **cfg))
-    err = []
-    for obs in run.windows:
-        e = trk.update(obs[0].t_s, obs)
-        if e is not None and e.t_s > t0:
-            err.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
-    return trk, np.array(err)
+    return track_errors(run, aids, after_s=t0, **cfg)
 
 
 def test_ceiling_image_learned_and_used_as_a_full_bearing():

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from aim_mav.tracking import Aids, Tracker, TrackerConfig
-from tests.tracking.synth import Seg, build_truth, placement, synthesize
+from aim_mav.tracking import Aids
+from tests.tracking.synth import Seg, build_truth, placement, synthesize, track_errors
 
 SEED = 20261219
 START = (2.0, 2.0, 0.3)
@@ -30,13 +30,7 @@ def test_an_out_and_back_leg_advances_the_route_at_its_turning_point():
     truth = build_truth(START, segs)
     # far along the legs' line: its bearings barely tell one end of the leg from the other
     run = synthesize(truth, [placement("a1", (-14.0, 3.0, 0.05))], np.random.default_rng(SEED))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s,
-                  aids=Aids(takeoff_m=START, route_m=ROUTE), config=TrackerConfig(el_bias_table_deg=()))
-    last_leg = []
-    for obs in run.windows:
-        e = trk.update(obs[0].t_s, obs)
-        if e is not None and e.t_s > 28.0:
-            last_leg.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
+    trk, last_leg = track_errors(run, Aids(takeoff_m=START, route_m=ROUTE), after_s=28.0)
     assert len(last_leg) > 150
     assert np.mean(last_leg) < 0.5
     assert trk._route_seg == len(ROUTE) - 2

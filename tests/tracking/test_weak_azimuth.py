@@ -19,25 +19,18 @@ import dataclasses
 import numpy as np
 
 from aim_mav.records import DoaEstimate
-from aim_mav.tracking import Aids, Tracker, TrackerConfig
-from tests.tracking.synth import Seg, build_truth, placement, synthesize
+from aim_mav.tracking import Aids
+from tests.tracking.synth import placement, square_flight, synthesize, track_errors
 
 SEED = 20261218
 DEAF_FROM_S = 14.0
 ROUTE = ((2.0, 2.0, 0.3), (2.0, 2.0, 1.5), (12.0, 2.0, 1.5), (12.0, 12.0, 1.5), (2.0, 12.0, 1.5), (2.0, 2.0, 1.5))
 
 
-def _flight():
-    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0)]
-    for d in [(10.0, 0.0), (0.0, 10.0), (-10.0, 0.0), (0.0, -10.0)]:
-        segs += [Seg("horizontal", 11.0, move_m=d, ramp_s=1.2), Seg("hover", 2.0)]
-    return build_truth(ROUTE[0], segs)
-
-
 def _weak_run(random_azimuth: bool):
     """LoS until DEAF_FROM_S, then every DoA has quality 0: the true azimuth with 6 deg noise
     and 20 % outliers (or, ``random_azimuth``, uniformly random), the elevation meaningless."""
-    truth = _flight()
+    truth = square_flight(ROUTE[0])
     arr = placement("a1", (7.0, -1.0, 0.05))
     rng = np.random.default_rng(SEED)
     run = synthesize(truth, [arr], rng)
@@ -57,14 +50,7 @@ def _weak_run(random_azimuth: bool):
 
 
 def _track(run, aids, **cfg):
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids,
-                  config=TrackerConfig(el_bias_table_deg=(), **cfg))
-    err = []
-    for obs in run.windows:
-        e = trk.update(obs[0].t_s, obs)
-        if e is not None and e.t_s > DEAF_FROM_S:
-            err.append(np.linalg.norm(np.array(e.position_m) - run.truth.at(e.t_s)))
-    return trk, np.array(err)
+    return track_errors(run, aids, after_s=DEAF_FROM_S, **cfg)
 
 
 def test_weak_azimuths_hold_a_route_through_pauses_the_dead_reckoning_misses():
