@@ -292,16 +292,18 @@ def synthesize(
 
 
 def square_flight(side_m: float = 10.0, *, start=(1.0, 1.0, 0.3), height_m: float = 1.5, leg_s: float = 7.0,
-                  yaw_at_corners: bool = True, hover_s: float = 1.5, climb_s: float = 3.0) -> Truth:
+                  yaw_at_corners: bool = True, hover_s: float = 1.5, climb_s: float = 3.0,
+                  descend: bool = True) -> Truth:
     """Take off (climb), hover, then a square of ``side_m``: at each corner hover, yaw 90 deg,
-    hover, fly the next leg forward; finally descend."""
+    hover, fly the next leg forward; finally (``descend``) descend."""
     segs = [Seg("hover", 1.0), Seg("vertical", climb_s, dz_m=height_m - start[2], ramp_s=1.0), Seg("hover", hover_s)]
     dirs = [(side_m, 0.0), (0.0, side_m), (-side_m, 0.0), (0.0, -side_m)]
     for j, d in enumerate(dirs):
         if yaw_at_corners and j > 0:
             segs += [Seg("yaw", 2.0, dpsi_deg=90.0), Seg("hover", 1.0)]
         segs += [Seg("horizontal", leg_s, move_m=d, ramp_s=1.2), Seg("hover", hover_s)]
-    segs += [Seg("vertical", climb_s, dz_m=-(height_m - start[2]) * 0.6, ramp_s=1.0), Seg("hover", 1.0)]
+    if descend:
+        segs += [Seg("vertical", climb_s, dz_m=-(height_m - start[2]) * 0.6, ramp_s=1.0), Seg("hover", 1.0)]
     return build_truth(start, segs)
 
 
@@ -317,15 +319,6 @@ def climbing_turning_flight(*, start=(2.0, 2.0, 0.3)) -> Truth:
         Seg("horizontal", 6.0, move_m=(0.0, -5.0), ramp_s=1.2), Seg("hover", 1.5),
     ]
     return build_truth(start, segs)
-
-
-def square_flight(start_m: tuple[float, float, float] = (2.0, 2.0, 0.3)) -> Truth:
-    """Take-off, a climb of 1.2 m, then a 10 m square flown leg by leg (11 s each) with 2 s
-    pauses at the corners."""
-    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0)]
-    for d in [(10.0, 0.0), (0.0, 10.0), (-10.0, 0.0), (0.0, -10.0)]:
-        segs += [Seg("horizontal", 11.0, move_m=d, ramp_s=1.2), Seg("hover", 2.0)]
-    return build_truth(start_m, segs)
 
 
 def track_errors(run: SynthRun, aids, *, after_s: float, **config):

@@ -7,7 +7,9 @@ the first 14 s then only the ceiling image (sigma_xy 0.02) to the end: mean 3-D 
 image stretch 0.42 m with the model, 4.7 m azimuth-only (range unobserved); mirror-height
 state 4.29 m at the end (true 4.0; initialised at 3.79 from the first samples, taken while the
 azimuth-only range drifts; with one array and no aid the mirror and the range trade off).
-Random DoAs from 40 s on: 3.6 m with the model, 5.0 m without.
+Random DoAs from 40 s on: 3.6 m with the model, 5.0 m without. Re-measured after later
+tracker work (same flight, moved to synth.square_flight): 0.45 / 5.1 m, mirror 4.29 m;
+random DoAs 3.6 / 5.3 m.
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ def test_image_bearing_jacobian_matches_finite_differences():
 
 def _image_run(garbage: bool):
     """LoS until 14 s, then every DoA is the ceiling image (``garbage``: uniformly random from 40 s on)."""
-    truth = square_flight()
+    truth = square_flight(10.0, start=(2.0, 2.0, 0.3), leg_s=11.0, yaw_at_corners=False, hover_s=2.0,
+                          descend=False)
     arr = placement("a1", (7.0, -1.0, 0.05))
     rng = np.random.default_rng(SEED)
     run = synthesize(truth, [arr], rng)

@@ -30,7 +30,8 @@ ROUTE = ((2.0, 2.0, 0.3), (2.0, 2.0, 1.5), (12.0, 2.0, 1.5), (12.0, 12.0, 1.5), 
 def _weak_run(random_azimuth: bool):
     """LoS until DEAF_FROM_S, then every DoA has quality 0: the true azimuth with 6 deg noise
     and 20 % outliers (or, ``random_azimuth``, uniformly random), the elevation meaningless."""
-    truth = square_flight(ROUTE[0])
+    truth = square_flight(10.0, start=(2.0, 2.0, 0.3), leg_s=11.0, yaw_at_corners=False, hover_s=2.0,
+                          descend=False)
     arr = placement("a1", (7.0, -1.0, 0.05))
     rng = np.random.default_rng(SEED)
     run = synthesize(truth, [arr], rng)
