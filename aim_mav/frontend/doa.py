@@ -370,7 +370,6 @@ class EchoCanceller:
         self._w_within = np.arange(self._block) * dw
         self.smooth = int(smooth_bins)
         self.detect_sigma = 4.0
-        self._pm1 = np.array([-1, 0, 1])
         self.exclude = max(2, int(np.ceil(self.fs / (search_hz[1] - search_hz[0]))))  # the peak's main lobe
         self._lobe = np.arange(-self.exclude, self.exclude + 1)
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
@@ -419,7 +418,7 @@ class EchoCanceller:
                 cut = self._lobe[None, :] + k[:, None]
                 search[rows, np.minimum(np.maximum(cut, 0), width - 1)] = -np.inf
         k = np.stack(ks, axis=1)
-        y0, y1, y2 = np.moveaxis(seg[rows[:, :, None], k[:, :, None] + self._pm1].astype(float), 2, 0)
+        y0, y1, y2 = np.moveaxis(seg[rows[:, :, None], k[:, :, None] + _PM1].astype(float), 2, 0)
         den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
         delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
         lag = self.l1 + k + delta
@@ -550,7 +549,7 @@ class DoaEstimator:
         every = np.arange(len(self.pairs))
         self._all = (every, self.pairs[:, 0], self.pairs[:, 1], self.coarse_w, self.max_lag, self.coarse_norm, self.diff_m)
         # all pairs live (the usual case): the lag mask and the stacked (coarse, fine) band
-        # weights of the one GCC-table product, precomputed
+        # weights of the one GCC-table product, precomputed (a pair subset takes its rows)
         self._mask_all = _lag_mask(self.lmax, self.max_lag)
         self._spans_all = _spans_plane(self.diff_m)
         self._tables_w_all = np.stack([self.coarse_w, np.broadcast_to(self.fine_mask, self.coarse_w.shape)]).astype(np.complex64)
@@ -599,10 +598,9 @@ class DoaEstimator:
         else:
             if not srp:
                 weighted = c_hat * cw
-            elif every_pair:
-                weighted = (c_hat[None] * self._tables_w_all).reshape(2 * len(sel), -1)
             else:
-                weighted = np.concatenate([c_hat * cw, c_hat * self.fine_mask])
+                w = self._tables_w_all if every_pair else self._tables_w_all[:, sel]
+                weighted = (c_hat[None] * w).reshape(2 * len(sel), -1)
             tables = gcc_table(weighted, self.lag_exp_all)
             lag, height = _table_peaks(tables[: len(sel)], self.lmax, ml, cn, self._mask_all if every_pair else None)
             tau = lag / self.fs
@@ -631,7 +629,8 @@ class DoaEstimator:
         return DoaEstimate(az, el, min(max(float(q), 0.0), 1.0), sharpness=sharp, residual_s=resid)
 
     def _grid_start(self, table: np.ndarray, sel: np.ndarray, v_ls: np.ndarray | None) -> np.ndarray:
-        """Best of the LS answer and the coarse SRP grid (linear interpolation of the lag table)."""
+        """The best coarse SRP grid point (linear interpolation of the lag table), or the LS
+        answer ``v_ls`` when it scores better (None: the grid alone)."""
         if len(sel) == len(self.pairs):
             full = table
         else:

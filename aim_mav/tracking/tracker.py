@@ -93,6 +93,7 @@ from aim_mav.tracking.dynamics import (
 )
 from aim_mav.tracking.errors import TrackingError
 from aim_mav.tracking.geometry import ArrayPose, tangent_basis, unit_from_az_el
+from aim_mav.tracking.iqr import circular_mean_sum, wrap_pi
 from aim_mav.tracking.motion import MotionClassifier, MotionConfig, classify_table1
 from aim_mav.tracking.nlos import NlosConfig, NlosDetector
 
@@ -1256,6 +1257,9 @@ class Tracker:
         d = ob.doa
         if d is not None and math.isfinite(d.azimuth_rad) and math.isfinite(d.elevation_rad):
             st.weak.append((t_h, float(d.azimuth_rad)))
+        self._weak_prune(st, t_h)
+
+    def _weak_prune(self, st: _ArrayState, t_h: float) -> None:
         while st.weak and st.weak[0][0] < t_h - self.cfg.weak_window_s:
             st.weak.popleft()
 
@@ -1263,15 +1267,13 @@ class Tracker:
         """(median azimuth, its sigma) of the weak DoAs of the last ``weak_window_s``, or None
         when too few or too scattered. Circular: deviations from the mean direction."""
         cfg = self.cfg
-        while st.weak and st.weak[0][0] < t_h - cfg.weak_window_s:
-            st.weak.popleft()
+        self._weak_prune(st, t_h)   # (this window may have pushed none: an IQR outlier)
         n = len(st.weak)
         if n < cfg.weak_min_n:
             return None
         az = np.fromiter((a for _, a in st.weak), float, n)
-        mean = math.atan2(float(np.sin(az).sum()), float(np.cos(az).sum()))
-        dev = (az - mean + math.pi) % (2.0 * math.pi) - math.pi
-        q25, q50, q75 = np.percentile(dev, (25.0, 50.0, 75.0))
+        mean = circular_mean_sum(az)
+        q25, q50, q75 = np.percentile(wrap_pi(az - mean), (25.0, 50.0, 75.0))
         iqr = float(q75 - q25)
         if iqr > math.radians(cfg.weak_max_iqr_deg):
             return None
