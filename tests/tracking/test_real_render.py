@@ -21,7 +21,7 @@ from aim_mav.eval.metrics import position_errors_m
 from aim_mav.formats import read_truth
 from aim_mav.frontend import observe
 from aim_mav.sim import load_scenario, render
-from aim_mav.tracking import Tracker, aids_from_manifest
+from aim_mav.tracking import Tracker, TrackerConfig, aids_from_manifest
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "params" / "scenarios" / "paper"
 
@@ -35,10 +35,10 @@ def _clip(name: str, duration_s: float, seed: int, out: Path):
     return rec, drone, windows, read_truth(rec.manifest.truth_csv)
 
 
-def _run(rec, drone, windows, *, mode: str = "aim"):
+def _run(rec, drone, windows, *, mode: str = "aim", **config):
     m = rec.manifest
     trk = Tracker([a.placement for a in m.arrays], drone, speed_of_sound_m_s=m.speed_of_sound_m_s, mode=mode,
-                  aids=aids_from_manifest(m))
+                  aids=aids_from_manifest(m), config=TrackerConfig(**config))
     ests, los = [], []
     for t, obs in windows:
         e = trk.update(t, obs)
@@ -58,6 +58,12 @@ def square_clip(tmp_path_factory):
 def turn_clip(tmp_path_factory):
     # hover, then 6 m east at 1 m/s while yawing 90 deg; no take-off point, no route
     return _clip("turn_while_moving", 9.0, 4, tmp_path_factory.mktemp("turn"))
+
+
+@pytest.fixture(scope="module")
+def climb_clip(tmp_path_factory):
+    # take-off to 1 m, then 6 m east while climbing 1.5 m (1.2 m/s), hover at the top
+    return _clip("climb_while_moving", 16.0, 3, tmp_path_factory.mktemp("climb"))
 
 
 def test_square_clip_follows_the_drone(square_clip):
@@ -90,3 +96,19 @@ def test_turn_clip_holds_height_and_range(turn_clip):
     # (seeds 4, 5)
     assert err.mean() < 0.5, err.mean()
     assert np.abs(p[:, 2] - truth.position_at(t)[:, 2]).max() < 0.4
+
+
+def test_climb_clip_lets_a_level_leg_climb(climb_clip):
+    """A leg that climbs while it moves, held level, slides down its line of sight: the
+    level then keeps disagreeing with spherical spreading, which releases the height and
+    lets it follow the bearings and the level (``level_climb``)."""
+    rec, drone, windows, truth = climb_clip
+    errs = {}
+    for on in (True, False):
+        trk, ests, _ = _run(rec, drone, windows, level_climb=on)
+        t = np.array([e.t_s for e in ests])
+        err = position_errors_m(t, np.array([e.position_m for e in ests]), truth)
+        errs[on] = err[t > 7.0].mean()                     # from the start of the climbing leg
+    # measured after 7 s: 0.62 m with, 1.13 m without (seed 3); seeds 4, 5: 0.48 / 1.03, 0.56 / 1.01
+    assert errs[True] < 0.9, errs
+    assert errs[True] < 0.75 * errs[False], errs
