@@ -215,6 +215,7 @@ class TrackerConfig:
     lowq_span_s: float = 0.15              # ... within this span (consecutive 50 ms windows)
     lowq_az_sigma_rad: float = 0.02
     lowq_memory_s: float = 2.0             # ... only this soon after the array's last accepted bearing
+    lowq_level_drop_db: float = 3.0        # ... and not this far below the LoS level at the filter's range
     az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
@@ -1003,7 +1004,7 @@ class Tracker:
         for st, ob, u, sm, nlos in per:
             if u is None and not nlos and cfg.lowq_az and t_h - st.accept_t <= cfg.lowq_memory_s:
                 az = self._lowq_azimuth(st, ob)
-                if az is not None:
+                if az is not None and self._level_drop_db(f, st, ob) < cfg.lowq_level_drop_db:
                     r_i = ranges.get(st.pose.id, 1.0)
                     used_lowq |= self._azimuth_update(f, st, az, (t_h - r_i / self.c) - t_e, cfg.lowq_az_sigma_rad)
             if u is None or nlos:
@@ -1053,8 +1054,7 @@ class Tracker:
                 if count and f.level_init[k_lev]:
                     # running mean of the level innovation: a held height that is wrong (a
                     # climb flown as a level leg) shows as a steady level disagreement
-                    r_l = max(_norm3(f.position - st.pose.centre_m), 0.3)
-                    res = ob.level_db - self._level_thrust_db() - (float(f.x[6 + k_lev]) - 20.0 * math.log10(r_l))
+                    res = -self._level_drop_db(f, st, ob)
                     self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
                 f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
                         cfg.level_meas_sigma_db, cfg.gate_chi2)
@@ -1297,6 +1297,18 @@ class Tracker:
             if abs(wrap_pi(b - a)) > step:
                 return None
         return run[-1][1]
+
+    def _level_drop_db(self, f: AimFilter, st: _ArrayState, ob: Observation) -> float:
+        """How far this window's level lies below the array's LoS level (spherical spreading at
+        the filter's range); 0 without a level model. An obstacle's shadow costs 4-11 dB at
+        once (warehouse tuning renders, at a rack's end); reflections in LoS none."""
+        if not self._n_level or not np.isfinite(ob.level_db):
+            return 0.0
+        k = 2 * self._level_index[st.pose.id]
+        if not f.level_init[k]:
+            return 0.0
+        r = max(_norm3(f.position - st.pose.centre_m), 0.3)
+        return float(f.x[6 + k]) - 20.0 * math.log10(r) - (ob.level_db - self._level_thrust_db())
 
     def _weak_push(self, st: _ArrayState, t_h: float, ob: Observation) -> None:
         """Keep the azimuth of a DoA below the quality floor (the newest ``weak_window_s``)."""
