@@ -321,6 +321,18 @@ def climbing_turning_flight(*, start=(2.0, 2.0, 0.3)) -> Truth:
     return build_truth(start, segs)
 
 
+def one_array_run(truth: Truth, seed: int, position_m=(7.0, -1.0, 0.05)) -> tuple[SynthRun, np.random.Generator]:
+    """``truth`` heard by one 6-mic array ("a1"), LoS throughout; the generator goes on from
+    where the synthesis left it, for the test's own changes to the observations."""
+    rng = np.random.default_rng(seed)
+    return synthesize(truth, [placement("a1", position_m)], rng), rng
+
+
+def emission_point(run: SynthRun, w: int, k: int = 0) -> np.ndarray:
+    """Where the drone was when the sound array ``k`` heard in window ``w`` left it."""
+    return run.truth.at(run.t_emit_s[w, k])
+
+
 def track_errors(run: SynthRun, aids, *, after_s: float, **config):
     """(tracker, 3-D errors of its estimates after ``after_s``) for ``run`` tracked with
     ``aids`` and TrackerConfig(**config), the elevation-bias table off (the synthesized DoAs

@@ -21,7 +21,7 @@ import numpy as np
 from aim_mav.records import DoaEstimate
 from aim_mav.tracking import Aids
 from aim_mav.tracking.aim_filter import AimFilter
-from tests.tracking.synth import placement, square_flight, synthesize, track_errors
+from tests.tracking.synth import emission_point, one_array_run, placement, square_flight, track_errors
 
 SEED = 20261217
 CEILING_M = 4.0
@@ -50,11 +50,9 @@ def test_image_bearing_jacobian_matches_finite_differences():
 
 def _image_run(garbage: bool):
     """LoS until 14 s, then every DoA is the ceiling image (``garbage``: uniformly random from 40 s on)."""
-    truth = square_flight(10.0, start=(2.0, 2.0, 0.3), leg_s=11.0, yaw_at_corners=False, hover_s=2.0,
-                          descend=False)
-    arr = placement("a1", (7.0, -1.0, 0.05))
-    rng = np.random.default_rng(SEED)
-    run = synthesize(truth, [arr], rng)
+    run, rng = one_array_run(square_flight(10.0, start=(2.0, 2.0, 0.3), leg_s=11.0, yaw_at_corners=False,
+                                           hover_s=2.0, descend=False), SEED)
+    arr = run.arrays[0]
     c = np.asarray(arr.position_m, float)
     for w, obs in enumerate(run.windows):
         ob = obs[0]
@@ -63,7 +61,7 @@ def _image_run(garbage: bool):
         if garbage and ob.t_s >= 40.0:
             az, el = rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 1.2)
         else:
-            p = truth.at(run.t_emit_s[w, 0]).copy()
+            p = emission_point(run, w).copy()
             p[2] = 2 * CEILING_M - p[2]
             u = arr.rotation.T @ (p - c)
             u /= np.linalg.norm(u)

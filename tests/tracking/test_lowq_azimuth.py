@@ -23,7 +23,7 @@ import numpy as np
 
 from aim_mav.records import DoaEstimate
 from aim_mav.tracking import Aids
-from tests.tracking.synth import placement, square_flight, synthesize, track_errors
+from tests.tracking.synth import emission_point, one_array_run, square_flight, track_errors
 
 SEED = 20261219
 LOWQ_S = (21.0, 25.0)
@@ -31,16 +31,13 @@ TAKEOFF = (2.0, 2.0, 0.3)
 
 
 def _lowq_run(random_azimuth: bool, level_drop_db: float = 0.0):
-    truth = square_flight(10.0, start=TAKEOFF, leg_s=9.0, descend=False)
-    arr = placement("a1", (7.0, -1.0, 0.05))
-    rng = np.random.default_rng(SEED)
-    run = synthesize(truth, [arr], rng)
-    c = np.asarray(arr.position_m, float)
+    run, rng = one_array_run(square_flight(10.0, start=TAKEOFF, leg_s=9.0, descend=False), SEED)
+    arr = run.arrays[0]
     for w, obs in enumerate(run.windows):
         ob = obs[0]
         if ob.doa is None or not LOWQ_S[0] <= ob.t_s < LOWQ_S[1]:
             continue
-        d = arr.rotation.T @ (truth.at(run.t_emit_s[w, 0]) - c)
+        d = arr.rotation.T @ (emission_point(run, w) - np.asarray(arr.position_m, float))
         az = float(np.arctan2(d[1], d[0])) + rng.normal(0.0, np.radians(0.5))
         if random_azimuth:
             az = rng.uniform(-np.pi, np.pi)

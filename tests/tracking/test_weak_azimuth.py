@@ -20,7 +20,7 @@ import numpy as np
 
 from aim_mav.records import DoaEstimate
 from aim_mav.tracking import Aids
-from tests.tracking.synth import placement, square_flight, synthesize, track_errors
+from tests.tracking.synth import emission_point, one_array_run, square_flight, track_errors
 
 SEED = 20261218
 DEAF_FROM_S = 14.0
@@ -30,17 +30,14 @@ ROUTE = ((2.0, 2.0, 0.3), (2.0, 2.0, 1.5), (12.0, 2.0, 1.5), (12.0, 12.0, 1.5), 
 def _weak_run(random_azimuth: bool):
     """LoS until DEAF_FROM_S, then every DoA has quality 0: the true azimuth with 6 deg noise
     and 20 % outliers (or, ``random_azimuth``, uniformly random), the elevation meaningless."""
-    truth = square_flight(10.0, start=(2.0, 2.0, 0.3), leg_s=11.0, yaw_at_corners=False, hover_s=2.0,
-                          descend=False)
-    arr = placement("a1", (7.0, -1.0, 0.05))
-    rng = np.random.default_rng(SEED)
-    run = synthesize(truth, [arr], rng)
-    c = np.asarray(arr.position_m, float)
+    run, rng = one_array_run(square_flight(10.0, start=(2.0, 2.0, 0.3), leg_s=11.0, yaw_at_corners=False,
+                                           hover_s=2.0, descend=False), SEED)
+    arr = run.arrays[0]
     for w, obs in enumerate(run.windows):
         ob = obs[0]
         if ob.doa is None or ob.t_s < DEAF_FROM_S:
             continue
-        d = arr.rotation.T @ (truth.at(run.t_emit_s[w, 0]) - c)
+        d = arr.rotation.T @ (emission_point(run, w) - np.asarray(arr.position_m, float))
         az = float(np.arctan2(d[1], d[0])) + rng.normal(0.0, np.radians(6.0))
         if random_azimuth or rng.random() < 0.2:
             az = rng.uniform(-np.pi, np.pi)
