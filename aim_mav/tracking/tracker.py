@@ -204,18 +204,6 @@ class TrackerConfig:
     weak_max_iqr_deg: float = 30.0         # ... agreeing this well (interquartile range)
     weak_update_every: int = 5             # one update per this many windows (medians overlap)
     weak_relock_n: int = 3                 # on a route: this many rejections in a row, on the route, snap to it
-    # low-quality azimuths of a LoS array: a DoA below min_doa_quality from an array in LoS
-    # keeps an accurate azimuth (tuning renders: median 0.43 deg, as above the floor) but not
-    # its elevation (3.6 deg); behind an obstacle the same quality means scattered paths. One
-    # that continues the array's last ones (lowq_run windows in a row, lowq_max_step_deg
-    # apart) is a gated azimuth-only update
-    lowq_az: bool = True
-    lowq_run: int = 3
-    lowq_max_step_deg: float = 3.0
-    lowq_span_s: float = 0.15              # ... within this span (consecutive 50 ms windows)
-    lowq_az_sigma_rad: float = 0.02
-    lowq_memory_s: float = 2.0             # ... only this soon after the array's last accepted bearing
-    lowq_level_drop_db: float = 3.0        # ... and not this far below the LoS level at the filter's range
     az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
@@ -289,7 +277,7 @@ class TrackerSummary:
 
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
-                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "lowq", "accept_t")
+                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -301,13 +289,11 @@ class _ArrayState:
         self.el_off_run = 0
         self.last_doa_t = -math.inf
         self.n_accepted = 0             # LoS bearings of this array the filter accepted
-        self.accept_t = -math.inf       # ... the newest one's time
         self.el_bad_fast = 0.0          # the same share at the reporting rate (los_by_array)
         self.el_bad = 0.0      # running share of windows whose elevation is not the direct path's
         self.weak: deque[tuple[float, float]] = deque()  # (t, azimuth) of DoAs below the quality floor
         self.weak_k = 0        # windows since the last weak-azimuth update
         self.weak_rej = 0      # weak azimuths gated out in a row (on the route)
-        self.lowq: deque[tuple[float, float]] = deque(maxlen=3)  # (t, azimuth) of the newest low-quality DoAs
 
 
 class _RunningMedian:
@@ -469,8 +455,6 @@ class Tracker:
         for ob in observations:
             st = self.arrays[ob.array_id]
             u = self._doa_unit(ob)
-            if ob.doa is not None and math.isfinite(ob.doa.azimuth_rad):
-                st.lowq.append((t_h, float(ob.doa.azimuth_rad)))
             if u is None and self.cfg.weak_az:
                 self._weak_push(st, t_h, ob)
             inlier = True
@@ -999,14 +983,8 @@ class Tracker:
         any_los_obs = False
         nis_sum = 0.0
         used_az = False
-        used_lowq = False
         self._img_used = False
         for st, ob, u, sm, nlos in per:
-            if u is None and not nlos and cfg.lowq_az and t_h - st.accept_t <= cfg.lowq_memory_s:
-                az = self._lowq_azimuth(st, ob)
-                if az is not None and self._level_drop_db(f, st, ob) < cfg.lowq_level_drop_db:
-                    r_i = ranges.get(st.pose.id, 1.0)
-                    used_lowq |= self._azimuth_update(f, st, az, (t_h - r_i / self.c) - t_e, cfg.lowq_az_sigma_rad)
             if u is None or nlos:
                 continue
             any_los_obs = True
@@ -1047,18 +1025,17 @@ class Tracker:
             if count:
                 st.rejects = 0
                 st.n_accepted += 1
-                st.accept_t = t_h
             used_los = True
             if self._n_level and np.isfinite(ob.level_db):
                 k_lev = 2 * self._level_index[st.pose.id]
                 if count and f.level_init[k_lev]:
                     # running mean of the level innovation: a held height that is wrong (a
                     # climb flown as a level leg) shows as a steady level disagreement
-                    res = -self._level_drop_db(f, st, ob)
+                    r_l = max(_norm3(f.position - st.pose.centre_m), 0.3)
+                    res = ob.level_db - self._level_thrust_db() - (float(f.x[6 + k_lev]) - 20.0 * math.log10(r_l))
                     self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
                 f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
                         cfg.level_meas_sigma_db, cfg.gate_chi2)
-        used_az |= used_lowq
         if count:
             if any_los_obs and not used_los:
                 self._rejects += 1
@@ -1118,8 +1095,8 @@ class Tracker:
         # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
         # filter then coasts at constant velocity, the height held)
         # (a LoS-looking DoA that keeps being gated out -- a wall's image source -- is not one)
-        any_los = used_lowq or any(u is not None and not nlos and st.rejects < cfg.inflate_after_rejects
-                                   for st, ob, u, sm, nlos in per)
+        any_los = any(u is not None and not nlos and st.rejects < cfg.inflate_after_rejects
+                      for st, ob, u, sm, nlos in per)
         if heard and not any_los and not self._img_used:
             f.zero_velocity((2,), cfg.level_sigma_m_s)
             if self._route is None:
@@ -1176,6 +1153,10 @@ class Tracker:
         return used_los, nis_sum
 
     def _level_climb(self) -> bool:
+        """A horizontal leg whose height hold the level released (``hold_release_level_db``):
+        it may be climbing or descending, so it gets q_vertical and no v_z = 0; the bearings
+        and the level then move the height (a climb flown as level slid down its line of
+        sight)."""
         return (self.cfg.level_climb and self._z_hold is None and self.cfg.hold_release_level_db > 0
                 and abs(self._lev_res) > self.cfg.hold_release_level_db)
 
@@ -1280,35 +1261,6 @@ class Tracker:
         self._img_used = True
         self._img_t = self._t_last
         return True
-
-    def _lowq_azimuth(self, st: _ArrayState, ob: Observation) -> float | None:
-        """This window's azimuth when it is below the quality floor and continues the array's
-        last ``lowq_run`` DoAs (within ``lowq_span_s``, each step under ``lowq_max_step_deg``)."""
-        cfg = self.cfg
-        if ob.doa is None or not ob.doa.quality < cfg.min_doa_quality:
-            return None    # (an IQR outlier above the floor is not one)
-        run = st.lowq
-        if len(run) < cfg.lowq_run or run[-1][0] != self._t_last:
-            return None
-        if run[-1][0] - run[0][0] > cfg.lowq_span_s:
-            return None
-        step = math.radians(cfg.lowq_max_step_deg)
-        for (_, a), (_, b) in zip(list(run)[:-1], list(run)[1:]):
-            if abs(wrap_pi(b - a)) > step:
-                return None
-        return run[-1][1]
-
-    def _level_drop_db(self, f: AimFilter, st: _ArrayState, ob: Observation) -> float:
-        """How far this window's level lies below the array's LoS level (spherical spreading at
-        the filter's range); 0 without a level model. An obstacle's shadow costs 4-11 dB at
-        once (warehouse tuning renders, at a rack's end); reflections in LoS none."""
-        if not self._n_level or not np.isfinite(ob.level_db):
-            return 0.0
-        k = 2 * self._level_index[st.pose.id]
-        if not f.level_init[k]:
-            return 0.0
-        r = max(_norm3(f.position - st.pose.centre_m), 0.3)
-        return float(f.x[6 + k]) - 20.0 * math.log10(r) - (ob.level_db - self._level_thrust_db())
 
     def _weak_push(self, st: _ArrayState, t_h: float, ob: Observation) -> None:
         """Keep the azimuth of a DoA below the quality floor (the newest ``weak_window_s``)."""
