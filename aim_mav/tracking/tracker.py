@@ -208,7 +208,7 @@ class TrackerConfig:
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
     hold_release_accel_m_s2: float = 0.3   # |acoustic a_z| above this releases the hold
-    hold_release_level_db: float = 1.0     # |running level innovation| above this releases it (0: off)
+    hold_release_level_db: float = 0.8     # |running level innovation| above this releases it (0: off)
     hold_level_rate: float = 0.05          # ... its running-mean rate per window
     hold_chi2_el: float = 25.0             # an elevation-only DoA trend (climb signature) releases it
     level_climb: bool = True               # a level-released leg may climb (q_vertical, no v_z = 0)
