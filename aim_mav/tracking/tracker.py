@@ -190,6 +190,7 @@ class TrackerConfig:
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
     coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route: weak v_xy = 0
     los_doa_memory_s: float = 0.5          # no usable DoA this long: the array reads NLoS
+    los_usable_share: float = 0.5          # ... nor below this running share of usable windows (report only)
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
     el_bad_report_rate: float = 0.25       # ... the same share for the reported LoS decision (los_by_array)
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
@@ -277,7 +278,7 @@ class TrackerSummary:
 
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
-                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej")
+                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "usable")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -294,6 +295,7 @@ class _ArrayState:
         self.weak: deque[tuple[float, float]] = deque()  # (t, azimuth) of DoAs below the quality floor
         self.weak_k = 0        # windows since the last weak-azimuth update
         self.weak_rej = 0      # weak azimuths gated out in a row (on the route)
+        self.usable = 1.0      # running share of windows with a DoA above the quality floor
 
 
 class _RunningMedian:
@@ -455,6 +457,7 @@ class Tracker:
         for ob in observations:
             st = self.arrays[ob.array_id]
             u = self._doa_unit(ob)
+            st.usable += self.cfg.el_bad_report_rate * ((0.0 if u is None else 1.0) - st.usable)
             if u is None and self.cfg.weak_az:
                 self._weak_push(st, t_h, ob)
             inlier = True
@@ -565,10 +568,13 @@ class Tracker:
         """The LoS decision per array id after the last update: False when the array is NLoS
         (detector, or its elevation keeps disagreeing with the direct path's: the filter drops
         an array's elevation on a slow running share, the report on a faster one), or gave no
-        usable DoA for ``los_doa_memory_s`` (a blocked array often hears no direction at all)."""
+        usable DoA for ``los_doa_memory_s`` (a blocked array often hears no direction at all),
+        or too few lately (``los_usable_share``: behind a low obstacle far away, a usable DoA
+        comes through now and then)."""
         t = self._t_last if self._t_last is not None else -math.inf
         return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5 and st.el_bad_fast < 0.5
-                          and t - st.last_doa_t <= self.cfg.los_doa_memory_s)
+                          and t - st.last_doa_t <= self.cfg.los_doa_memory_s
+                          and st.usable >= self.cfg.los_usable_share)
                 for aid, st in self.arrays.items()}
 
     def summary(self) -> TrackerSummary:

@@ -208,3 +208,37 @@ def test_ragged_and_defective_input_never_crashes(square_four_arrays, rng):
         elif n_fix:
             pytest.fail("no estimate after the first fix")
     assert n_fix > 300
+
+
+def test_an_array_with_only_an_occasional_usable_doa_is_reported_nlos(square_one_array):
+    """Behind a low obstacle far away a usable DoA comes through now and then: each one used
+    to reset the LoS report for ``los_doa_memory_s``. The report now also wants half of the
+    recent windows usable (``los_usable_share``; the filter's use of the DoAs is unchanged)."""
+    import dataclasses
+
+    run = square_one_array
+    rng = np.random.default_rng(7)
+    windows = []
+    for obs in run.windows:
+        ob = obs[0]
+        if 20.0 <= ob.t_s < 26.0 and ob.doa is not None and rng.random() < 0.75:
+            ob = dataclasses.replace(ob, doa=dataclasses.replace(ob.doa, quality=0.0))
+        windows.append([ob])
+
+    def reported(**cfg):
+        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s,
+                      config=TrackerConfig(el_bias_table_deg=(), **cfg))
+        los, pos = [], []
+        for obs in windows:
+            e = trk.update(obs[0].t_s, obs)
+            if 21.0 <= obs[0].t_s < 26.0:
+                los.append(trk.los_by_array()["a1"])
+            if e is not None:
+                pos.append(e.position_m)
+        return np.mean(los), np.array(pos)
+
+    share_los, pos = reported()
+    share_los_off, pos_off = reported(los_usable_share=0.0)
+    assert share_los < 0.2            # (measured 0.04)
+    assert share_los_off > 0.35       # one usable DoA in four kept the old report LoS half the time (0.51)
+    assert np.array_equal(pos, pos_off)
