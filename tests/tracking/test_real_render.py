@@ -109,6 +109,7 @@ def test_climb_clip_lets_a_level_leg_climb(climb_clip):
         t = np.array([e.t_s for e in ests])
         err = position_errors_m(t, np.array([e.position_m for e in ests]), truth)
         errs[on] = err[t > 7.0].mean()                     # from the start of the climbing leg
-    # measured after 7 s: 0.62 m with, 1.13 m without (seed 3); seeds 4, 5: 0.48 / 1.03, 0.56 / 1.01
+    # measured after 7 s: 0.50 m with, 1.11 m without (seed 3); seeds 4, 5: 0.41 / 1.02, 0.42 / 0.99
+    # (hold released at 0.8 dB; at 1.0 dB: 0.62 / 1.13, 0.48 / 1.03, 0.56 / 1.01)
     assert errs[True] < 0.9, errs
     assert errs[True] < 0.75 * errs[False], errs

@@ -8,6 +8,8 @@ four corner arrays with NLoS intervals, no aid: ~0.06 m (aim).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -183,8 +185,6 @@ def test_track_windows_and_manifest_aids(square_four_arrays, tmp_path):
 def test_ragged_and_defective_input_never_crashes(square_four_arrays, rng):
     """Arrays missing from windows, NaN DoAs, NaN/empty BPFs, zero quality: one estimate per
     update after the first fix, finite numbers throughout."""
-    import dataclasses
-
     run = square_four_arrays
     trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, config=SYNTH_CFG)
     n_fix = 0
@@ -214,8 +214,6 @@ def test_an_array_with_only_an_occasional_usable_doa_is_reported_nlos(square_one
     """Behind a low obstacle far away a usable DoA comes through now and then: each one used
     to reset the LoS report for ``los_doa_memory_s``. The report now also wants half of the
     recent windows usable (``los_usable_share``; the filter's use of the DoAs is unchanged)."""
-    import dataclasses
-
     run = square_one_array
     rng = np.random.default_rng(7)
     windows = []
