@@ -323,6 +323,17 @@ class AimFilter:
         h[0, 2] = 1.0
         self.update_linear(np.array([z_m]), h, np.array([[sigma_m**2]]))
 
+    def set_kinematics(self, p_m: np.ndarray, v_m_s: np.ndarray, cov_p: np.ndarray, cov_v: np.ndarray) -> None:
+        """Replace position and velocity (a jump), with these covariances and no correlation
+        with each other or the other states (levels, mirror height keep theirs)."""
+        x, pp = self.ekf.x, self.ekf.P
+        x[0:3, 0] = p_m
+        x[3:6, 0] = v_m_s
+        pp[:6, :] = 0.0
+        pp[:, :6] = 0.0
+        pp[0:3, 0:3] = cov_p
+        pp[3:6, 3:6] = cov_v
+
     def position_fix(self, p_m: np.ndarray, cov_m2: np.ndarray) -> None:
         h = np.zeros((3, self.n))
         h[:, :3] = np.eye(3)

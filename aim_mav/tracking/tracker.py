@@ -1158,13 +1158,16 @@ class Tracker:
             f.ekf.x[3:5, 0] *= cfg.max_speed_m_s / vh
         return used_los, nis_sum
 
+    def _level_disagrees(self) -> bool:
+        """The running level innovation is beyond ``hold_release_level_db`` (0: never)."""
+        return 0 < self.cfg.hold_release_level_db < abs(self._lev_res)
+
     def _level_climb(self) -> bool:
         """A horizontal leg whose height hold the level released (``hold_release_level_db``):
         it may be climbing or descending, so it gets q_vertical and no v_z = 0; the bearings
         and the level then move the height (a climb flown as level slid down its line of
         sight)."""
-        return (self.cfg.level_climb and self._z_hold is None and self.cfg.hold_release_level_db > 0
-                and abs(self._lev_res) > self.cfg.hold_release_level_db)
+        return self.cfg.level_climb and self._z_hold is None and self._level_disagrees()
 
     def _reacquire_from(self, t_h: float, per, f: AimFilter) -> None:
         """Keep the range, snap the position onto the current LoS bearing (a jump: reset_counter)."""
@@ -1328,18 +1331,11 @@ class Tracker:
         seg, p, along_sigma = hit
         t = self._route[seg + 1] - self._route[seg]
         t = t / max(_norm3(t), 1e-9)
-        x = f.ekf.x
-        x[0:3, 0] = p
-        x[3:6, 0] = t * float(x[3:6, 0] @ t)
-        pp = f.ekf.P
-        pp[:6, :] = 0.0
-        pp[:, :6] = 0.0
-        pp[0:3, 0:3] = np.outer(t, t) * along_sigma**2 + (np.eye(3) - np.outer(t, t)) * cfg.route_sigma_m**2
-        pp[3:6, 3:6] = np.eye(3) * 0.5**2
+        tt = np.outer(t, t)
+        f.set_kinematics(p, t * float(f.velocity @ t),
+                         tt * along_sigma**2 + (np.eye(3) - tt) * cfg.route_sigma_m**2, np.eye(3) * 0.5**2)
         if seg != self._route_seg:
-            self._route_seg = seg
-            self._seg_t = self._t_last
-            self._route_cand, self._route_cand_n = -1, 0
+            self._enter_segment(seg)
         self._resets += 1
 
     def _route_ray_point(self, pose: ArrayPose, az_rad: float, sigma_rad: float, f_pos: np.ndarray
@@ -1401,8 +1397,8 @@ class Tracker:
             for st, ob, u, sm, nlos in per:
                 if sm is not None and not nlos and sm.chi2_el > cfg.hold_chi2_el and sm.chi2_az < self._motion_cfg.chi2_az_moving:
                     el_only = True
-            lev_off = cfg.hold_release_level_db > 0 and abs(self._lev_res) > cfg.hold_release_level_db
-            quiet = motion != "vertical" and abs(a_z) < cfg.hold_release_accel_m_s2 and not el_only and not lev_off
+            quiet = (motion != "vertical" and abs(a_z) < cfg.hold_release_accel_m_s2 and not el_only
+                     and not self._level_disagrees())
             if not quiet:
                 self._z_hold = None
                 self._hold_quiet = 0
@@ -1504,9 +1500,13 @@ class Tracker:
         else:
             self._route_cand, self._route_cand_n = k_best, 1
         if self._route_cand_n >= self.cfg.route_hold_windows:
-            self._route_seg = k_best
-            self._seg_t = self._t_last
-            self._route_cand, self._route_cand_n = -1, 0
+            self._enter_segment(k_best)
+
+    def _enter_segment(self, k: int) -> None:
+        """Route segment ``k`` becomes the current one (its start time now, no candidate)."""
+        self._route_seg = k
+        self._seg_t = self._t_last
+        self._route_cand, self._route_cand_n = -1, 0
 
     def _route_turns_back(self, k: int) -> bool:
         """Does route segment ``k + 1`` run back along segment ``k`` (within ~25 deg)?"""
