@@ -191,6 +191,13 @@ class TrackerConfig:
     coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route: weak v_xy = 0
     los_doa_memory_s: float = 0.5          # no usable DoA this long: the array reads NLoS
     los_usable_share: float = 0.5          # ... nor below this running share of usable windows (report only)
+    # shadow: a path that grazes an obstacle's edge keeps its direction (a DoA as good as
+    # LoS) but loses >= 4.8 dB (Maekawa at zero detour); the source level (level + spreading
+    # at the filter's range) falling this far below its LoS reference reads NLoS (report only; 0: off)
+    los_shadow_db: float = 3.0
+    los_shadow_rate: float = 0.1           # per-window rate of the source level's running mean
+    los_shadow_ref_s: float = 5.0          # ... the LoS reference: a slower mean (10x slower in shadow)
+    los_shadow_warmup: int = 40            # windows of level before the test reads anything
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
     el_bad_report_rate: float = 0.25       # ... the same share for the reported LoS decision (los_by_array)
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
@@ -278,7 +285,7 @@ class TrackerSummary:
 
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
-                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "usable")
+                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "usable", "lev_n", "lev_fast", "lev_ref")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -296,6 +303,13 @@ class _ArrayState:
         self.weak_k = 0        # windows since the last weak-azimuth update
         self.weak_rej = 0      # weak azimuths gated out in a row (on the route)
         self.usable = 1.0      # running share of windows with a DoA above the quality floor
+        self.lev_n = 0         # windows of source level seen (los_shadow_db)
+        self.lev_fast = 0.0    # running mean of the source level (dB)
+        self.lev_ref = 0.0     # a slower mean of that: the LoS reference (dB)
+
+    def shadowed(self, cfg: TrackerConfig) -> bool:
+        """The source level is ``los_shadow_db`` below its LoS reference (0: never)."""
+        return 0 < cfg.los_shadow_db < self.lev_ref - self.lev_fast and self.lev_n >= cfg.los_shadow_warmup
 
 
 class _RunningMedian:
@@ -458,6 +472,8 @@ class Tracker:
             st = self.arrays[ob.array_id]
             u = self._doa_unit(ob)
             st.usable += self.cfg.el_bad_report_rate * ((0.0 if u is None else 1.0) - st.usable)
+            if u is not None and self._filter is not None and self.cfg.los_shadow_db > 0:
+                self._shadow_sample(st, ob, dt)
             if u is None and self.cfg.weak_az:
                 self._weak_push(st, t_h, ob)
             inlier = True
@@ -570,11 +586,12 @@ class Tracker:
         an array's elevation on a slow running share, the report on a faster one), or gave no
         usable DoA for ``los_doa_memory_s`` (a blocked array often hears no direction at all),
         or too few lately (``los_usable_share``: behind a low obstacle far away, a usable DoA
-        comes through now and then)."""
+        comes through now and then), or its source level dropped (``los_shadow_db``: a path
+        grazing an obstacle's edge keeps its direction, not its level)."""
         t = self._t_last if self._t_last is not None else -math.inf
         return {aid: bool(st.n_seen > 0 and not st.nlos.nlos and st.el_bad < 0.5 and st.el_bad_fast < 0.5
                           and t - st.last_doa_t <= self.cfg.los_doa_memory_s
-                          and st.usable >= self.cfg.los_usable_share)
+                          and st.usable >= self.cfg.los_usable_share and not st.shadowed(self.cfg))
                 for aid, st in self.arrays.items()}
 
     def summary(self) -> TrackerSummary:
@@ -918,6 +935,24 @@ class Tracker:
             self._reacquire_from(t_h, per, f)
             f = self._filter
         return self._estimate(t_e, f.position, f.velocity, f.P[:6, :6], motion, per, used_los)
+
+    def _shadow_sample(self, st: _ArrayState, ob: Observation, dt: float) -> None:
+        """One window of ``los_shadow_db``: the source level ``level + 20 log10 r`` at the
+        filter's range, its running mean, and a slower mean of that (time constant
+        ``los_shadow_ref_s``, ten times longer while shadowed: a shadow starts with a step of
+        >= 4.8 dB, which the slow mean must not follow; the rotors' own loudness changes in
+        a climb or a turn, which both means follow)."""
+        if not math.isfinite(ob.level_db):
+            return
+        cfg = self.cfg
+        r = max(_norm3(self._filter.position - st.pose.centre_m), 0.3)
+        src = ob.level_db - self._level_thrust_db() + 20.0 * math.log10(r)
+        if st.lev_n == 0:
+            st.lev_fast = st.lev_ref = src
+        st.lev_n += 1
+        st.lev_fast += cfg.los_shadow_rate * (src - st.lev_fast)
+        tau = cfg.los_shadow_ref_s * (10.0 if st.shadowed(cfg) else 1.0)
+        st.lev_ref += min(dt / tau, 1.0) * (st.lev_fast - st.lev_ref)
 
     def _level_thrust_db(self) -> float:
         """Rotor loudness grows with speed; ``level_db_per_thrust_decade`` x log10(S / S_h)."""

@@ -240,3 +240,41 @@ def test_an_array_with_only_an_occasional_usable_doa_is_reported_nlos(square_one
     assert share_los < 0.2            # (measured 0.04)
     assert share_los_off > 0.35       # one usable DoA in four kept the old report LoS half the time (0.51)
     assert np.array_equal(pos, pos_off)
+def test_a_path_grazing_an_edge_is_reported_nlos_by_its_level(square_one_array):
+    """A path grazing an obstacle's edge keeps its direction but loses >= 4.8 dB (Maekawa
+    at zero detour): from 20 to 26 s the level drops 5 dB with every DoA as it was. The
+    report reads NLoS there (``los_shadow_db``), not at a 4 dB rise for 3 s and its end
+    (the rotors' loudness in a climb), nor after the drop ends; the track is the same either way."""
+    run = square_one_array
+    windows = []
+    for obs in run.windows:
+        ob = obs[0]
+        if 20.0 <= ob.t_s < 26.0:
+            ob = dataclasses.replace(ob, level_db=ob.level_db - 5.0)
+        elif 10.0 <= ob.t_s < 13.0:
+            ob = dataclasses.replace(ob, level_db=ob.level_db + 4.0)
+        windows.append([ob])
+
+    def reported(**cfg):
+        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s,
+                      config=TrackerConfig(el_bias_table_deg=(), **cfg))
+        shadow, loud, after, pos = [], [], [], []
+        for obs in windows:
+            e = trk.update(obs[0].t_s, obs)
+            t, los = obs[0].t_s, trk.los_by_array()["a1"]
+            (shadow if 21.0 <= t < 26.0 else loud if 10.0 <= t < 16.0 else after if 28.0 <= t < 40.0 else []).append(los)
+            if e is not None:
+                pos.append(e.position_m)
+        return np.mean(shadow), np.mean(loud), np.mean(after), np.array(pos)
+
+    shadow, loud, after, pos = reported()
+    shadow_off, loud_off, after_off, pos_off = reported(los_shadow_db=0.0)
+    assert shadow < 0.1                 # (measured 0.00)
+    # without the level test the DoAs read LoS at first; the level then pulls the range
+    # out and the elevation disagrees now and then (0.74)
+    assert shadow_off > 0.6
+    assert loud > 0.95 and loud == loud_off   # (1.00)
+    assert after == after_off           # the shadow ends with the drop
+    assert np.array_equal(pos, pos_off)
+
+
