@@ -7,7 +7,7 @@ import pytest
 
 from aim_mav.cli import main
 from aim_mav.eval.metrics import detection_scores, error_stats, motion_accuracy, position_errors_m
-from aim_mav.eval.suite import PAPER_SUITE
+from aim_mav.eval.suite import PAPER_SUITE, recording_dir
 from aim_mav.formats import Truth
 from aim_mav.sim import load_scenario
 
@@ -42,3 +42,10 @@ def test_evaluate_smoke_writes_report(tmp_path, capsys) -> None:
     cells = [c.strip() for c in row.split("|")]
     assert float(cells[4]) > 0 and float(cells[5]) > 0   # both modes produced errors
     assert (tmp_path / "cdf.png").stat().st_size > 1000
+
+
+def test_a_render_is_reused_only_for_the_same_seed_and_shift(tmp_path) -> None:
+    dirs = {recording_dir(tmp_path, "paper_demo", seed, off)
+            for seed, off in [(0, (0, 0, 0)), (7, (0, 0, 0)), (7, (0.6, -0.4, 0.0)), (7, (0.6, 0.4, 0.0))]}
+    assert len(dirs) == 4
+    assert recording_dir(tmp_path, "paper_demo", 0, (0.0, 0.0, 0.0)).name == "paper_demo_seed0"

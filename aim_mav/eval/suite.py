@@ -264,6 +264,13 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
     )
 
 
+def recording_dir(out_dir: str | os.PathLike[str], key: str, seed: int, offset_m: Sequence[float]) -> Path:
+    """Where a scenario's render lives in a report folder. A render found there is reused,
+    so the name holds everything it was rendered from: scenario, seed and shift."""
+    shift = "_shift" + "_".join(f"{float(v):g}" for v in offset_m) if np.any(offset_m) else ""
+    return Path(out_dir) / "recordings" / f"{key}_seed{seed}{shift}"
+
+
 def run_scenario(experiments: Sequence[Experiment], out_dir: str | os.PathLike[str], *, seed: int = REPORT_SEED,
                  offset_m: Sequence[float] = REPORT_OFFSET_M) -> list[ExperimentResult]:
     """Render one scenario once, run every tracker configuration its rows need, score each row."""
@@ -275,7 +282,7 @@ def run_scenario(experiments: Sequence[Experiment], out_dir: str | os.PathLike[s
     if any(e.scenario != scenario for e in experiments):
         raise ValueError("run_scenario: all experiments must share one scenario")
     scn = _shifted(load_scenario(scenario), offset_m)
-    rec_dir = Path(out_dir) / "recordings" / f"{experiments[0].key}_seed{seed}"
+    rec_dir = recording_dir(out_dir, experiments[0].key, seed, offset_m)
     if not (rec_dir / "manifest.yaml").is_file():
         render(scn, rec_dir, seed=seed)
     rec = open_recording(rec_dir / "manifest.yaml")
