@@ -250,6 +250,11 @@ class TrackerConfig:
     ceiling_init_sigma_m: float = 0.5      # the mirror-height state starts from the samples' median with this sigma
     use_iqr: bool = True                   # IQR cleaning of the DoA (paper Sec. 5.2); False: raw DoA
     use_kalman: bool = True                # paper mode: Kalman fusion (Alg. 1); False: per-window coordinates
+    # paper mode: Table 1's DoA stability over this trailing window (the paper gives none).
+    # Without the default mode's thrust hint, a 0.5 m/s climb seen from 5 m away moves the
+    # elevation ~4 deg in 0.8 s, within a planar array's elevation scatter near the horizon:
+    # Table 1 read most vertical windows as hover, which zeroes the eq. 4 integrator
+    paper_motion_window_s: float = 1.6
     motion: MotionConfig = field(default_factory=MotionConfig)
     nlos: NlosConfig = field(default_factory=NlosConfig)
 
@@ -381,7 +386,7 @@ class Tracker:
         self.cfg = config
         if mode == "paper":
             mc = config.motion
-            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False})
+            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False, "window_s": config.paper_motion_window_s})
         else:
             self._motion_cfg = config.motion
         cap = int(math.ceil(config.history_s / 0.05)) + 8

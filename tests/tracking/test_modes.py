@@ -21,7 +21,7 @@ def test_paper_mode_runs_and_default_is_better(square_one_array):
     e_aim, e_paper = errors(run, aim), errors(run, paper)
     assert len(e_paper) == len(run.windows)       # one estimate per update in paper mode too
     assert np.isfinite(e_paper).all()
-    assert e_aim.mean() <= 1.1 * e_paper.mean()   # measured: aim ~0.39 m, paper ~2.0 m
+    assert e_aim.mean() <= 1.1 * e_paper.mean()   # measured: aim 0.21 m, paper 4.8 m (5.2 at a 0.8 s motion window)
     assert trk.summary().mode == "paper"
 
 

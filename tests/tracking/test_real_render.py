@@ -66,6 +66,12 @@ def climb_clip(tmp_path_factory):
     return _clip("climb_while_moving", 16.0, 3, tmp_path_factory.mktemp("climb"))
 
 
+@pytest.fixture(scope="module")
+def small_square_clip(tmp_path_factory):
+    # take-off to 1.5 m at 0.5 m/s, 5.6 m from the array, and the hover at the top
+    return _clip("square_05m_los", 9.5, 3, tmp_path_factory.mktemp("small_square"))
+
+
 def test_square_clip_follows_the_drone(square_clip):
     rec, drone, windows, truth = square_clip
     trk, ests, los = _run(rec, drone, windows)
@@ -113,3 +119,23 @@ def test_climb_clip_lets_a_level_leg_climb(climb_clip):
     # (hold released at 0.8 dB; at 1.0 dB: 0.62 / 1.13, 0.48 / 1.03, 0.56 / 1.01)
     assert errs[True] < 0.9, errs
     assert errs[True] < 0.75 * errs[False], errs
+
+
+def test_paper_mode_reads_a_nearby_take_off_as_vertical(small_square_clip):
+    """Paper mode has no thrust hint: Table 1 alone decides whether the take-off is
+    vertical, and hover zeroes the eq. 4 integrator. Seen from 5.6 m, the elevation moves
+    ~4 deg in the default mode's 0.8 s window, within a planar array's elevation scatter near
+    the horizon; over ``paper_motion_window_s`` (1.6 s) the trend stands out."""
+    rec, drone, windows, truth = small_square_clip
+    out = {}
+    for w in (1.6, 0.8):
+        trk, ests, _ = _run(rec, drone, windows, mode="paper", paper_motion_window_s=w)
+        t = np.array([e.t_s for e in ests])
+        mot = np.array([e.motion for e in ests])
+        vertical = np.asarray(truth.motion_at(t)) == "vertical"
+        err = position_errors_m(t, np.array([e.position_m for e in ests]), truth)
+        out[w] = (np.mean(mot[vertical] == "vertical"), err[t >= 7.0].mean())   # (the hover at the top)
+    # measured, 1.6 s / 0.8 s: vertical share 0.60 / 0.28, error at the top 0.43 / 0.57 m
+    # (seed 3); seeds 4, 5: 0.60 / 0.12, 0.38 / 0.69 m and 0.52 / 0.32, 0.36 / 0.67 m
+    assert out[1.6][0] > 0.45 and out[1.6][0] > 1.5 * out[0.8][0], out
+    assert out[1.6][1] < 0.55 and out[1.6][1] < 0.85 * out[0.8][1], out
