@@ -49,3 +49,16 @@ def test_a_render_is_reused_only_for_the_same_seed_and_shift(tmp_path) -> None:
             for seed, off in [(0, (0, 0, 0)), (7, (0, 0, 0)), (7, (0.6, -0.4, 0.0)), (7, (0.6, 0.4, 0.0))]}
     assert len(dirs) == 4
     assert recording_dir(tmp_path, "paper_demo", 0, (0.0, 0.0, 0.0)).name == "paper_demo_seed0"
+
+
+def test_the_detection_table_says_how_often_a_los_array_is_reported_nlos() -> None:
+    from aim_mav.eval.report import _detection_table
+    from aim_mav.eval.suite import ExperimentResult
+
+    exp = PAPER_SUITE[0]
+    no_nlos = ExperimentResult(exp, {}, {}, motion_accuracy_los=0.9, nlos_precision=0.0, nlos_recall=float("nan"),
+                               false_nlos=0.036, rtf=12.0)
+    row = _detection_table([no_nlos]).splitlines()[2]
+    cells = [c.strip() for c in row.split("|")]
+    # no NLoS in the truth: a precision of 0 says nothing; the false share does
+    assert cells[3:6] == ["n/a", "n/a", "3.6 %"], row

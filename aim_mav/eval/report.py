@@ -45,16 +45,21 @@ def report_table(results: Sequence[ExperimentResult]) -> str:
 
 
 def _detection_table(results: Sequence[ExperimentResult]) -> str:
-    lines = ["| experiment | motion class correct (LoS frames) | NLoS precision | NLoS recall | real-time factor |",
-             "|---|---|---|---|---|"]
+    lines = ["| experiment | motion class correct (LoS frames) | NLoS precision | NLoS recall | "
+             "LoS array-windows reported NLoS | real-time factor |",
+             "|---|---|---|---|---|---|"]
     f = lambda v, pct=False: "n/a" if not np.isfinite(v) else (f"{100 * v:.0f} %" if pct else f"{v:.2f}")  # noqa: E731
     seen = set()
     for r in results:
         if r.experiment.scenario in seen or r.experiment.ablation:
             continue
         seen.add(r.experiment.scenario)
-        lines.append(f"| {r.experiment.label} | {f(r.motion_accuracy_los, True)} | {f(r.nlos_precision)} | "
-                     f"{f(r.nlos_recall)} | {f(r.rtf)}× |")
+        # (no NLoS in the truth: any NLoS report makes the precision 0, which says less than
+        # the share of LoS windows reported NLoS beside it)
+        precision = r.nlos_precision if np.isfinite(r.nlos_recall) else float("nan")
+        lines.append(f"| {r.experiment.label} | {f(r.motion_accuracy_los, True)} | {f(precision)} | "
+                     f"{f(r.nlos_recall)} | {'n/a' if not np.isfinite(r.false_nlos) else f'{100 * r.false_nlos:.1f} %'} | "
+                     f"{f(r.rtf)}× |")
     return "\n".join(lines)
 
 

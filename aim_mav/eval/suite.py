@@ -132,6 +132,7 @@ class ExperimentResult:
     motion_accuracy_los: float = float("nan")     # default mode, LoS frames
     nlos_precision: float = float("nan")
     nlos_recall: float = float("nan")
+    false_nlos: float = float("nan")              # share of truly LoS array-windows reported NLoS
     rtf: float = float("nan")                     # audio seconds tracked per wall second (default mode)
     notes: tuple[str, ...] = ()
 
@@ -246,6 +247,8 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
                 pred = np.array([[not d[a] for a in ids] for d in aim.los_by_array]).ravel()
                 true_nlos = np.stack([~los_true[a] for a in ids], axis=1).ravel()
                 extra["p"], extra["r"] = detection_scores(pred, true_nlos)
+                if (~true_nlos).any():
+                    extra["fp"] = float(np.mean(pred[~true_nlos]))
         notes = notes + list(aim.summary_notes)
         if len(rec.manifest.arrays) >= 2:
             err, frac = _triangulation_errors(rec, aim.observations, truth, exp.region)
@@ -259,6 +262,7 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
         motion_accuracy_los=extra.get("motion", float("nan")),
         nlos_precision=extra.get("p", float("nan")),
         nlos_recall=extra.get("r", float("nan")),
+        false_nlos=extra.get("fp", float("nan")),
         rtf=extra.get("rtf", float("nan")),
         notes=tuple(dict.fromkeys(notes)),
     )
