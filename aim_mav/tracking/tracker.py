@@ -1180,7 +1180,7 @@ class Tracker:
                 and not self._route_level()):
             self._height_hold(f, per, motion, count)
         # ---- aids
-        self._apply_aids(t_e, f, per)
+        self._apply_aids(t_e, f, per, count)
         # ---- open side: a planar array cannot tell above from below its plane (DESIGN.md,
         # "Directions"); the drone is on the open side of every array that hears it
         for st, ob, u, sm, nlos in per:
@@ -1612,16 +1612,21 @@ class Tracker:
                     break
             self._still_since = None
 
-    def _apply_aids(self, t_e: float, f: AimFilter, per=()) -> None:
+    def _apply_aids(self, t_e: float, f: AimFilter, per=(), count: bool = True) -> None:
+        """Altitude and route aids on ``f``. The route's progress (segment, pauses) is one
+        state for both radial-sign hypotheses: only the counted one (``count``) moves it, or
+        a mirrored hypothesis dead-reckoned past a corner would pull the other onto the
+        next leg."""
         cfg = self.cfg
         z_alt = self.aids.altitude_at(t_e)
         if math.isfinite(z_alt):
             f.altitude(z_alt, cfg.altitude_sigma_m)
         if self._route is not None:
-            self._route_segment_from_bearings(per, f.position)
             deaf = not any(u is not None or (sm is not None and nlos) for st, ob, u, sm, nlos in per)
-            if not deaf:
-                self._route_dwell_watch(f)
+            if count:
+                self._route_segment_from_bearings(per, f.position)
+                if not deaf:
+                    self._route_dwell_watch(f)
             dwell = self._dwell_s
             if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell:
                 # deaf at a waypoint: the drone pauses there as long as it did at the

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aim_mav.tracking import Aids
+from aim_mav.tracking import Aids, Tracker, TrackerConfig
 from tests.tracking.synth import Seg, build_truth, placement, synthesize, track_errors
 
 SEED = 20261219
@@ -34,3 +34,28 @@ def test_an_out_and_back_leg_advances_the_route_at_its_turning_point():
     assert len(last_leg) > 150
     assert np.mean(last_leg) < 0.5
     assert trk._route_seg == len(ROUTE) - 2
+
+
+def test_the_mirrored_hypothesis_does_not_move_the_route():
+    """The route's progress is one state for both radial-sign hypotheses. Dead-reckoned past
+    a corner while deaf, the mirrored one used to advance it, and the route then pulled the
+    reported track onto the next leg (NLoS square, tuning seed 0 with the reporting shift:
+    1.8 m jump, 5.7 m off a few seconds later; mean 1.30 -> 0.89 m with this)."""
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
+            Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
+    route = (START, (2.0, 2.0, 1.5), (10.0, 2.0, 1.5), (10.0, 9.0, 1.5))
+    run = synthesize(build_truth(START, segs), [placement("a1", (6.0, -4.0, 0.05))], np.random.default_rng(SEED))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=START, route_m=route),
+                  config=TrackerConfig(el_bias_table_deg=()))
+    for obs in run.windows:
+        if obs[0].t_s > 9.0:
+            break
+        trk.update(obs[0].t_s, obs)
+    seg = trk._route_seg
+    assert seg == 1                               # on the first level leg, mid-way
+    f = trk._filter.copy()
+    f.ekf.x[:3, 0] = np.array(route[2]) + (0.3, 0.0, 0.0)   # past its end
+    trk._apply_aids(trk._filter.t_s, f, (), count=False)
+    assert trk._route_seg == seg
+    trk._apply_aids(trk._filter.t_s, f, (), count=True)
+    assert trk._route_seg == seg + 1
