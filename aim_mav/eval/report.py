@@ -57,9 +57,9 @@ def _detection_table(results: Sequence[ExperimentResult]) -> str:
         # (no NLoS in the truth: any NLoS report makes the precision 0, which says less than
         # the share of LoS windows reported NLoS beside it)
         precision = r.nlos_precision if np.isfinite(r.nlos_recall) else float("nan")
+        false_nlos = "n/a" if not np.isfinite(r.false_nlos) else f"{100 * r.false_nlos:.1f} %"
         lines.append(f"| {r.experiment.label} | {f(r.motion_accuracy_los, True)} | {f(precision)} | "
-                     f"{f(r.nlos_recall)} | {'n/a' if not np.isfinite(r.false_nlos) else f'{100 * r.false_nlos:.1f} %'} | "
-                     f"{f(r.rtf)}× |")
+                     f"{f(r.nlos_recall)} | {false_nlos} | {f(r.rtf)}× |")
     return "\n".join(lines)
 
 

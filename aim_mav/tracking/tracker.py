@@ -386,7 +386,8 @@ class Tracker:
         self.cfg = config
         if mode == "paper":
             mc = config.motion
-            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False, "window_s": config.paper_motion_window_s})
+            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False,
+                                               "window_s": config.paper_motion_window_s})
         else:
             self._motion_cfg = config.motion
         cap = int(math.ceil(config.history_s / 0.05)) + 8
@@ -1612,7 +1613,7 @@ class Tracker:
                     break
             self._still_since = None
 
-    def _apply_aids(self, t_e: float, f: AimFilter, per=(), count: bool = True) -> None:
+    def _apply_aids(self, t_e: float, f: AimFilter, per, count: bool) -> None:
         """Altitude and route aids on ``f``. The route's progress (segment, pauses) is one
         state for both radial-sign hypotheses: only the counted one (``count``) moves it, or
         a mirrored hypothesis dead-reckoned past a corner would pull the other onto the
