@@ -240,6 +240,8 @@ def test_an_array_with_only_an_occasional_usable_doa_is_reported_nlos(square_one
     assert share_los < 0.2            # (measured 0.04)
     assert share_los_off > 0.35       # one usable DoA in four kept the old report LoS half the time (0.51)
     assert np.array_equal(pos, pos_off)
+
+
 def test_a_path_grazing_an_edge_is_reported_nlos_by_its_level(square_one_array):
     """A path grazing an obstacle's edge keeps its direction but loses >= 4.8 dB (Maekawa
     at zero detour): from 20 to 26 s the level drops 5 dB with every DoA as it was. The
@@ -276,5 +278,3 @@ def test_a_path_grazing_an_edge_is_reported_nlos_by_its_level(square_one_array):
     assert loud > 0.95 and loud == loud_off   # (1.00)
     assert after == after_off           # the shadow ends with the drop
     assert np.array_equal(pos, pos_off)
-
-
