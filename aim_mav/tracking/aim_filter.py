@@ -47,8 +47,8 @@ import math
 
 import numpy as np
 import scipy.linalg
-from filterpy.kalman import ExtendedKalmanFilter
 
+from aim_mav.tracking._filterpy import ExtendedKalmanFilter  # filterpy's, without scipy.stats
 
 __all__ = ["AimFilter"]
 

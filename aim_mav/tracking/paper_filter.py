@@ -37,9 +37,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 from aim_mav.config import DroneProfile
+from aim_mav.tracking._filterpy import KalmanFilter  # filterpy's, without scipy.stats
 from aim_mav.tracking.geometry import ArrayPose
 from aim_mav.tracking.height import height_horizontal, height_vertical, q_covariance
 

@@ -325,3 +325,22 @@ def test_scalar_helpers_match_numpy(rng):
     one = np.array([unit_from_az_el(float(a), float(e)) for a, e in zip(az, el)])
     assert np.max(np.abs(one - many)) < 1e-15
     assert np.allclose(np.linalg.norm(one, axis=1), 1.0, atol=1e-15)
+
+
+def test_filterpy_is_imported_without_scipy_stats_and_stays_whole():
+    """aim_mav.tracking imports filterpy.kalman with a stand-in filterpy.stats (0.5 s of
+    scipy.stats at every start); afterwards filterpy.stats is the real module and the
+    filters' logpdf gives what it gives."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np, aim_mav.tracking\n"
+        "assert 'scipy.stats' not in sys.modules and 'filterpy.stats' not in sys.modules\n"
+        "from filterpy.kalman import EKF\n"
+        "import filterpy.stats\n"
+        "assert hasattr(filterpy.stats, 'multivariate_gaussian')\n"
+        "x, m, c = np.array([0.1, 0.2]), np.zeros(2), np.array([[1.0, 0.2], [0.2, 2.0]])\n"
+        "assert EKF.logpdf(x, m, c) == filterpy.stats.logpdf(x, m, c)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
