@@ -44,11 +44,17 @@ def report_table(results: Sequence[ExperimentResult]) -> str:
     return "\n".join(lines)
 
 
+def _number(v: float, *, pct: int | None = None) -> str:
+    """``v`` to 2 decimals, or as a percentage with ``pct`` decimals; n/a if not finite."""
+    if not np.isfinite(v):
+        return "n/a"
+    return f"{v:.2f}" if pct is None else f"{100 * v:.{pct}f} %"
+
+
 def _detection_table(results: Sequence[ExperimentResult]) -> str:
     lines = ["| experiment | motion class correct (LoS frames) | NLoS precision | NLoS recall | "
              "LoS array-windows reported NLoS | real-time factor |",
              "|---|---|---|---|---|---|"]
-    f = lambda v, pct=False: "n/a" if not np.isfinite(v) else (f"{100 * v:.0f} %" if pct else f"{v:.2f}")  # noqa: E731
     seen = set()
     for r in results:
         if r.experiment.scenario in seen or r.experiment.ablation:
@@ -57,9 +63,8 @@ def _detection_table(results: Sequence[ExperimentResult]) -> str:
         # (no NLoS in the truth: any NLoS report makes the precision 0, which says less than
         # the share of LoS windows reported NLoS beside it)
         precision = r.nlos_precision if np.isfinite(r.nlos_recall) else float("nan")
-        false_nlos = "n/a" if not np.isfinite(r.false_nlos) else f"{100 * r.false_nlos:.1f} %"
-        lines.append(f"| {r.experiment.label} | {f(r.motion_accuracy_los, True)} | {f(precision)} | "
-                     f"{f(r.nlos_recall)} | {false_nlos} | {f(r.rtf)}× |")
+        lines.append(f"| {r.experiment.label} | {_number(r.motion_accuracy_los, pct=0)} | {_number(precision)} | "
+                     f"{_number(r.nlos_recall)} | {_number(r.false_nlos, pct=1)} | {_number(r.rtf)}× |")
     return "\n".join(lines)
 
 

@@ -951,14 +951,20 @@ class Tracker:
         if not math.isfinite(ob.level_db):
             return
         cfg = self.cfg
-        r = max(_norm3(self._filter.position - st.pose.centre_m), 0.3)
-        src = ob.level_db - self._level_thrust_db() + 20.0 * math.log10(r)
+        src = self._source_level_db(self._filter.position, st, ob)
         if st.lev_n == 0:
             st.lev_fast = st.lev_ref = src
         st.lev_n += 1
         st.lev_fast += cfg.los_shadow_rate * (src - st.lev_fast)
         tau = cfg.los_shadow_ref_s * (10.0 if st.shadowed(cfg) else 1.0)
         st.lev_ref += min(dt / tau, 1.0) * (st.lev_fast - st.lev_ref)
+
+    def _source_level_db(self, p: np.ndarray, st: _ArrayState, ob: Observation) -> float:
+        """The level the drone would have at 1 m: ``level + 20 log10 r`` at position ``p``
+        (r >= 0.3 m), less the rotors' loudness term; against the filter's source-level
+        state it is the level innovation, against its own running mean the shadow test."""
+        r = max(_norm3(p - st.pose.centre_m), 0.3)
+        return ob.level_db - self._level_thrust_db() + 20.0 * math.log10(r)
 
     def _level_thrust_db(self) -> float:
         """Rotor loudness grows with speed; ``level_db_per_thrust_decade`` x log10(S / S_h)."""
@@ -1078,8 +1084,7 @@ class Tracker:
                 if count and f.level_init[k_lev]:
                     # running mean of the level innovation: a held height that is wrong (a
                     # climb flown as a level leg) shows as a steady level disagreement
-                    r_l = max(_norm3(f.position - st.pose.centre_m), 0.3)
-                    res = ob.level_db - self._level_thrust_db() - (float(f.x[6 + k_lev]) - 20.0 * math.log10(r_l))
+                    res = self._source_level_db(f.position, st, ob) - float(f.x[6 + k_lev])
                     self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
                 f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
                         cfg.level_meas_sigma_db, cfg.gate_chi2)
