@@ -3,13 +3,14 @@
 :func:`open_recording` reads the manifest (:func:`aim_mav.config.load_manifest`) and checks
 every WAV: it exists, its sample rate is the manifest's, it has the channels the manifest
 names, and all arrays have the same length. Audio comes back channels first,
-``[shape=(n_mics, n_samples)]``, as float64 in pascal (``units: pascal``) or full scale.
+``[shape=(n_mics, n_samples)]``, as float64 (or float32 on request) in pascal (``units: pascal``) or full scale.
 """
 
 from __future__ import annotations
 
 import os
 import wave
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,42 +32,60 @@ class WavInfo:
 
 def wav_info(path: Path) -> WavInfo:
     """Header of a WAV file without reading its samples (float WAVs included)."""
-    try:
-        data = wavfile.read(path, mmap=True)
-    except FileNotFoundError as err:
-        raise AudioFormatError(f"{path}: no such file") from err
-    except (ValueError, OSError) as err:
-        raise AudioFormatError(f"{path}: not a readable WAV file ({err})") from err
-    rate, x = data
+    rate, x = _samples(path)
     n_ch = 1 if x.ndim == 1 else x.shape[1]
     return WavInfo(int(rate), int(n_ch), int(x.shape[0]))
 
 
-def read_wav(path: str | os.PathLike[str], *, units: str = "full_scale") -> tuple[int, np.ndarray]:
-    """Read a WAV as float64 channels first [shape=(n_channels, n_samples)].
-
-    Integer WAVs are scaled to full scale (+-1.0); float WAVs are taken as they are
-    (pascal for ``units: pascal`` recordings).
-    """
-    path = Path(path)
+def _samples(path: Path) -> tuple[int, np.ndarray]:
+    """The samples as stored [shape=(n_samples, n_channels) or (n_samples,)], memory-mapped where scipy can."""
     try:
-        rate, x = wavfile.read(path)
+        try:
+            return wavfile.read(path, mmap=True)
+        except ValueError:  # (24-bit samples cannot be mapped: read them whole)
+            return wavfile.read(path)
     except FileNotFoundError as err:
         raise AudioFormatError(f"{path}: no such file") from err
     except (ValueError, OSError, wave.Error) as err:
         raise AudioFormatError(f"{path}: not a readable WAV file ({err})") from err
+
+
+def read_wav(
+    path: str | os.PathLike[str],
+    *,
+    units: str = "full_scale",
+    channels: Sequence[int] | None = None,
+    n_samples: int | None = None,
+    dtype: type[np.floating] = np.float64,
+) -> tuple[int, np.ndarray]:
+    """Read a WAV as float channels first [shape=(n_channels, n_samples)].
+
+    Integer WAVs are scaled to full scale (+-1.0); float WAVs are taken as they are
+    (pascal for ``units: pascal`` recordings). ``channels`` picks and orders channels,
+    ``n_samples`` keeps the first samples only. The file is memory-mapped and copied out
+    one channel at a time, so reading costs one ``dtype`` copy of what is kept (float32
+    is exact for float32 and 16-bit WAVs, and is what the front end computes in).
+    """
+    path = Path(path)
+    rate, x = _samples(path)
     if x.ndim == 1:
         x = x[:, None]
-    if np.issubdtype(x.dtype, np.integer):
+    integer = np.issubdtype(x.dtype, np.integer)
+    if integer and units == "pascal":
+        raise AudioFormatError(f"{path}: integer samples, but the manifest says units: pascal (expected a float WAV)")
+    chans = range(x.shape[1]) if channels is None else channels
+    n = x.shape[0] if n_samples is None else min(int(n_samples), x.shape[0])
+    out = np.empty((len(chans), n), dtype)
+    for row, c in zip(out, chans):
+        col = x[:n, c]
         if x.dtype == np.uint8:
-            y = (x.astype(np.float64) - 128.0) / 128.0
+            np.subtract(col, 128.0, out=row)
+            row /= 128.0
+        elif integer:  # 1 / 2^(bits - 1): a power of two, so exactly x / 2^(bits - 1)
+            np.multiply(col, 1.0 / -float(np.iinfo(x.dtype).min), out=row)
         else:
-            y = x.astype(np.float64) / float(-np.iinfo(x.dtype).min)
-        if units == "pascal":
-            raise AudioFormatError(f"{path}: integer samples, but the manifest says units: pascal (expected a float WAV)")
-    else:
-        y = x.astype(np.float64)
-    return int(rate), np.ascontiguousarray(y.T)
+            row[...] = col
+    return int(rate), out
 
 
 def write_wav(path: str | os.PathLike[str], sample_rate_hz: int, audio: np.ndarray) -> None:
@@ -88,11 +107,12 @@ class Recording:
     def duration_s(self) -> float:
         return self.n_samples / self.manifest.sample_rate_hz
 
-    def read_array(self, array_id: str) -> np.ndarray:
+    def read_array(self, array_id: str, *, dtype: type[np.floating] = np.float64) -> np.ndarray:
         """The microphones of one array, in geometry order [shape=(n_mics, n_samples)]."""
         a = self.manifest.array(array_id)
-        _, x = read_wav(a.wav_path, units=self.manifest.units)
-        return x[list(a.placement.channels), : self.n_samples]
+        _, x = read_wav(a.wav_path, units=self.manifest.units, channels=a.placement.channels,
+                        n_samples=self.n_samples, dtype=dtype)
+        return x
 
 
 def _check_array(manifest: Manifest, a: ManifestArray) -> WavInfo:

@@ -54,14 +54,14 @@ def check_input(
         flags.update(("short", "silent"))
         return InputCheck(np.zeros((n_mics, n_window)), np.zeros(n_mics, bool), 0, frozenset(flags))
     bad_ch = [False] * n_mics
-    total = x.sum(axis=1, keepdims=True)
+    total = x.sum(axis=1, keepdims=True, dtype=np.float64)
     if not np.isfinite(total).all():  # one pass: any NaN/inf makes its channel's sum non-finite
         finite = np.isfinite(x)
         if not finite.all():  # (not just a sum that overflowed)
             flags.add("nan")
             bad_ch = (finite.mean(axis=1) < 0.5).tolist()
             x = np.where(finite, x, 0.0)
-            total = x.sum(axis=1, keepdims=True)
+            total = x.sum(axis=1, keepdims=True, dtype=np.float64)
     mean = total / n
     # the rest on the DC-free float32 copy every later stage reads (half the memory traffic;
     # the mean is removed in the input's precision first, so a large DC offset costs nothing)

@@ -164,7 +164,7 @@ def observe(
                  drone=drone, array_id=a.id, config=cfg, units=m.units)
         for a in arrays
     ]
-    audio = [recording.read_array(a.id) for a in arrays]
+    audio = [recording.read_array(a.id, dtype=np.float32) for a in arrays]  # (what the stages compute in)
     iters = [iter_frames(x, m.sample_rate_hz, window_s=window_s, hop_s=hop_s) for x in audio]
     for frames in zip(*iters):
         t_s = frames[0][0]
