@@ -77,17 +77,33 @@ def main(argv: list[str] | None = None) -> int:
     print(f"real-time factor (read + front end + tracker): {rec.duration_s / wall:.1f}x wall, "
           f"{rec.duration_s / cpu:.1f}x CPU (bar 15x on one core)")
     if args.cli:
-        import subprocess
-        import sys
-
-        out = Path(tempfile.mkdtemp()) / "track.csv"
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "aim_mav.cli", "track", str(manifest), "-o", str(out), "--mode", args.mode],
-                       check=True, capture_output=True)
-        cli_s = time.perf_counter() - t0
-        print(f"`aim-mav track` end to end (interpreter start, imports, read, track, CSV): {cli_s:.1f} s for "
-              f"{rec.duration_s:.1f} s of audio, {rec.duration_s / cli_s:.1f}x real time")
+        print(_time_cli(manifest, args.mode, rec.duration_s))
     return 0
+
+
+def _time_cli(manifest: Path, mode: str, duration_s: float, runs: int = 3) -> str:
+    """`aim-mav track` end to end as an installed copy runs it: median of ``runs`` after one warm-up.
+
+    pip compiles an installed package's bytecode; a shell with PYTHONDONTWRITEBYTECODE
+    (as on our CI hosts) would compile every module at every start instead, so the runs
+    get a bytecode cache of their own, filled by the warm-up run.
+    """
+    import subprocess
+    import sys
+
+    tmp = Path(tempfile.mkdtemp())
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(tmp / "pycache")
+    cmd = [sys.executable, "-m", "aim_mav.cli", "track", str(manifest), "-o", str(tmp / "track.csv"), "--mode", mode]
+    times = []
+    for _ in range(runs + 1):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
+        times.append(time.perf_counter() - t0)
+    cli_s = float(np.median(times[1:]))
+    return (f"`aim-mav track` end to end (interpreter start, imports, read, track, CSV), median of {runs} runs: "
+            f"{cli_s:.2f} s for {duration_s:.1f} s of audio, {duration_s / cli_s:.1f}x real time "
+            f"(first run, compiling bytecode: {times[0]:.2f} s)")
 
 
 if __name__ == "__main__":
