@@ -1380,9 +1380,10 @@ class Tracker:
         tt = np.outer(t, t)
         f.set_kinematics(p, t * float(f.velocity @ t),
                          tt * along_sigma**2 + (np.eye(3) - tt) * cfg.route_sigma_m**2, np.eye(3) * 0.5**2)
-        if seg != self._route_seg:
-            self._enter_segment(seg)
-        self._resets += 1
+        if count:  # (the route's progress is the counted hypothesis' alone)
+            if seg != self._route_seg:
+                self._enter_segment(seg)
+            self._resets += 1
 
     def _route_ray_point(self, pose: ArrayPose, az_rad: float, sigma_rad: float, f_pos: np.ndarray
                          ) -> tuple[int, np.ndarray, float] | None:

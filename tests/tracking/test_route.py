@@ -36,26 +36,50 @@ def test_an_out_and_back_leg_advances_the_route_at_its_turning_point():
     assert trk._route_seg == len(ROUTE) - 2
 
 
+MIRROR_ROUTE = (START, (2.0, 2.0, 1.5), (10.0, 2.0, 1.5), (10.0, 9.0, 1.5))
+
+
+def _midway_on_the_first_level_leg(**config) -> Tracker:
+    """Tracked to 9 s, mid-way along the route's first level leg (segment 1)."""
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
+            Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
+    run = synthesize(build_truth(START, segs), [placement("a1", (6.0, -4.0, 0.05))], np.random.default_rng(SEED))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=START, route_m=MIRROR_ROUTE),
+                  config=TrackerConfig(el_bias_table_deg=(), **config))
+    for obs in run.windows:
+        if obs[0].t_s > 9.0:
+            break
+        trk.update(obs[0].t_s, obs)
+    assert trk._route_seg == 1
+    return trk
+
+
 def test_the_mirrored_hypothesis_does_not_move_the_route():
     """The route's progress is one state for both radial-sign hypotheses. Dead-reckoned past
     a corner while deaf, the mirrored one used to advance it, and the route then pulled the
     reported track onto the next leg (NLoS square, tuning seed 0 with the reporting shift:
     1.8 m jump, 5.7 m off a few seconds later; mean 1.30 -> 0.89 m with this)."""
-    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
-            Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
-    route = (START, (2.0, 2.0, 1.5), (10.0, 2.0, 1.5), (10.0, 9.0, 1.5))
-    run = synthesize(build_truth(START, segs), [placement("a1", (6.0, -4.0, 0.05))], np.random.default_rng(SEED))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=START, route_m=route),
-                  config=TrackerConfig(el_bias_table_deg=()))
-    for obs in run.windows:
-        if obs[0].t_s > 9.0:
-            break
-        trk.update(obs[0].t_s, obs)
-    seg = trk._route_seg
-    assert seg == 1                               # on the first level leg, mid-way
+    trk = _midway_on_the_first_level_leg()
     f = trk._filter.copy()
-    f.ekf.x[:3, 0] = np.array(route[2]) + (0.3, 0.0, 0.0)   # past its end
+    f.ekf.x[:3, 0] = np.array(MIRROR_ROUTE[2]) + (0.3, 0.0, 0.0)   # past its end
     trk._apply_aids(trk._filter.t_s, f, (), count=False)
-    assert trk._route_seg == seg
+    assert trk._route_seg == 1
     trk._apply_aids(trk._filter.t_s, f, (), count=True)
-    assert trk._route_seg == seg + 1
+    assert trk._route_seg == 2
+
+
+def test_the_mirrored_hypothesis_snaps_itself_not_the_route_to_a_weak_azimuth():
+    """The weak-azimuth snap onto the next segment: the mirror's moves only the mirror."""
+    trk = _midway_on_the_first_level_leg(weak_update_every=1, weak_relock_n=1)
+    st = trk.arrays["a1"]
+    target = np.array([10.0, 4.0, 1.5])                     # on segment 2
+    d = st.pose.rotation.T @ (target - st.pose.centre_m)
+    dead_reckoned = np.array([10.0, 8.0, 1.5])              # further on: the azimuth update rejects it
+    trk._weak_azimuth = lambda st, t_h: (float(np.arctan2(d[1], d[0])), np.radians(0.5))
+    for count, seg_after in ((False, 1), (True, 2)):
+        f = trk._filter.copy()
+        f.ekf.x[:3, 0] = dead_reckoned
+        st.weak_k = 1      # due (the mirror's call counts no window: the main filter's did)
+        trk._weak_update(f, st, trk._filter.t_s, 0.0, count)
+        assert np.linalg.norm(f.position[:2] - target[:2]) < 0.3, count   # snapped onto segment 2
+        assert trk._route_seg == seg_after, count
