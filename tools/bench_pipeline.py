@@ -85,7 +85,7 @@ def _time_cli(manifest: Path, mode: str, duration_s: float, runs: int = 3) -> st
     """`aim-mav track` end to end as an installed copy runs it: median of ``runs`` after one warm-up.
 
     pip compiles an installed package's bytecode; a shell with PYTHONDONTWRITEBYTECODE
-    (as on our CI hosts) would compile every module at every start instead, so the runs
+    (as on this project's VMs) would compile every module at every start instead, so the runs
     get a bytecode cache of their own, filled by the warm-up run.
     """
     import subprocess

@@ -3,7 +3,8 @@
 :func:`open_recording` reads the manifest (:func:`aim_mav.config.load_manifest`) and checks
 every WAV: it exists, its sample rate is the manifest's, it has the channels the manifest
 names, and all arrays have the same length. Audio comes back channels first,
-``[shape=(n_mics, n_samples)]``, as float64 (or float32 on request) in pascal (``units: pascal``) or full scale.
+``[shape=(n_mics, n_samples)]``, as float64 (float32 on request) in pascal
+(``units: pascal``) or full scale.
 """
 
 from __future__ import annotations

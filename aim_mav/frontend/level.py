@@ -64,7 +64,8 @@ def check_input(
             total = x.sum(axis=1, keepdims=True, dtype=np.float64)
     mean = total / n
     # the rest on the DC-free float32 copy every later stage reads (half the memory traffic;
-    # the mean is removed in the input's precision first, so a large DC offset costs nothing)
+    # the mean is taken and removed in float64 before the cast, so a large DC offset costs
+    # nothing, and a float32 frame gives the same copy as its float64 twin)
     xc = np.empty((n_mics, max(n, n_window)), np.float32)
     np.subtract(x, mean, out=xc[:, :n], casting="same_kind")
     xc[:, n:] = 0.0

@@ -112,6 +112,15 @@ def test_dc_offset_is_flagged_and_removed(scene):
     assert o_dc.doa.azimuth_rad == pytest.approx(o.doa.azimuth_rad, abs=1e-6)
 
 
+def test_a_float32_frame_gives_the_observation_of_its_float64_twin(scene):
+    """``observe`` reads recordings as float32: the tracks must not depend on it."""
+    g, x = scene
+    x32 = (x + 0.3).astype(np.float32)                       # (with a DC offset to remove)
+    o32 = _first_good(_front(g), x32)
+    o64 = _first_good(_front(g), x32.astype(np.float64))
+    assert o32 == o64
+
+
 def test_dead_microphone_is_flagged_and_left_out(scene):
     g, x = scene
     fr = x[:, 2400:4800].copy()
