@@ -40,10 +40,19 @@ class RawSender:
                     return m
         raise AssertionError(f"no {msg_type} within {timeout_s} s")
 
-    def hello(self, *, origin: tuple[float, float, float] | None = (47.4, 8.5, 488.0)) -> None:
+    def hello(self, *, origin: tuple[float, float, float] | None = (47.4, 8.5, 488.0), timeout_s: float = 6.0) -> None:
+        """Heartbeat at 1 Hz, as a companion computer does, until the autopilot's comes back
+        (one datagram lost, or a busy host, must not fail a test), then set the origin."""
         m = mavlink()
-        self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_ONBOARD_CONTROLLER, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
-        self.wait_for("HEARTBEAT")
+        end = time.monotonic() + timeout_s
+        while True:
+            self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_ONBOARD_CONTROLLER, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+            try:
+                self.wait_for("HEARTBEAT", timeout_s=min(1.0, max(end - time.monotonic(), 0.02)))
+                break
+            except AssertionError:
+                if time.monotonic() >= end:
+                    raise AssertionError(f"no HEARTBEAT within {timeout_s} s") from None
         if origin is not None:
             lat, lon, alt = origin
             self.send(m.MAVLink_set_gps_global_origin_message(1, int(lat * 1e7), int(lon * 1e7), int(alt * 1000)))
