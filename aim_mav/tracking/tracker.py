@@ -198,6 +198,9 @@ class TrackerConfig:
     los_shadow_rate: float = 0.1           # per-window rate of the source level's running mean
     los_shadow_ref_s: float = 5.0          # ... the LoS reference: a slower mean (10x slower in shadow)
     los_shadow_warmup: int = 40            # windows of level before the test reads anything
+    los_drop_db: float = 4.0               # one window this far below the LoS reference: not a LoS bearing (0: off) ...
+    los_drop_s: float = 2.0                # ... within this long of the last LoS window at that level (a step),
+    los_drop_other_s: float = 0.5          # ... while another array had one this recently
     max_height_m: float = 4.5              # above an array: higher elevations are reflections
     el_bad_report_rate: float = 0.25       # ... the same share for the reported LoS decision (los_by_array)
     el_bad_rate: float = 0.1               # running share of such windows; above 0.5 the array reads NLoS
@@ -290,7 +293,8 @@ class TrackerSummary:
 
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
-                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "usable", "lev_n", "lev_fast", "lev_ref")
+                 "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "usable", "lev_n", "lev_fast", "lev_ref",
+                 "lev_ok_t", "lev_dropped")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -311,6 +315,8 @@ class _ArrayState:
         self.lev_n = 0         # windows of source level seen (los_shadow_db)
         self.lev_fast = 0.0    # running mean of the source level (dB)
         self.lev_ref = 0.0     # a slower mean of that: the LoS reference (dB)
+        self.lev_ok_t = -math.inf  # the last LoS window at the reference level (los_drop_db)
+        self.lev_dropped = False   # the level fell by los_drop_db and has not come back halfway
 
     def shadowed(self, cfg: TrackerConfig) -> bool:
         """The source level is ``los_shadow_db`` below its LoS reference (0: never)."""
@@ -474,6 +480,7 @@ class Tracker:
 
         # ---- 1. per-array DoA bookkeeping
         per: list[tuple[_ArrayState, Observation, np.ndarray | None, DoaWindowStats | None, bool]] = []
+        dropped: list[int] = []     # arrays whose level just fell by los_drop_db (index into per)
         for ob in observations:
             st = self.arrays[ob.array_id]
             u = self._doa_unit(ob)
@@ -495,6 +502,8 @@ class Tracker:
             # an array whose elevation keeps disagreeing with the direct path's (a reflection
             # or a diffraction dominates) is NLoS too: its azimuth only is used
             nlos = nlos or (self.mode == "aim" and st.el_bad >= 0.5)
+            if u is not None and not nlos and self._level_dropped(st, ob, t_h):
+                dropped.append(len(per))
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
             if self._motion_cfg.window_s == w_n:
@@ -502,6 +511,16 @@ class Tracker:
             else:
                 stats_m = st.hist.stats(self._motion_cfg.window_s, t_h, self.cfg.bearing_sigma_rad)
             per.append((st, ob, u if inlier else None, stats_m, nlos))
+        recent_other = self.cfg.los_drop_other_s
+        if dropped and any(t_h - e[0].lev_ok_t <= recent_other for k, e in enumerate(per) if k not in dropped):
+            # another array hears the drone in LoS at its usual level (this window or a moment
+            # ago: one outlier is no reason to trust the edge): the dropped ones heard it
+            # round an edge (alone, an array's bearing is still the best there is). Neither its
+            # bearing nor its smoothed azimuth (round a side edge, that is the edge's), nor its
+            # DoA's stability (the edge's does not move) this window
+            for k in dropped:
+                st, ob = per[k][:2]
+                per[k] = (st, ob, None, None, True)
 
         # ---- 2. BPF and dynamics
         best = None
@@ -958,6 +977,27 @@ class Tracker:
         st.lev_fast += cfg.los_shadow_rate * (src - st.lev_fast)
         tau = cfg.los_shadow_ref_s * (10.0 if st.shadowed(cfg) else 1.0)
         st.lev_ref += min(dt / tau, 1.0) * (st.lev_fast - st.lev_ref)
+
+    def _level_dropped(self, st: _ArrayState, ob: Observation, t_h: float) -> bool:
+        """Has this array's source level just fallen ``los_drop_db`` below its LoS reference?
+
+        A path that has just gone round an edge keeps a LoS-looking DoA (it points at the
+        edge) but loses >= 4.8 dB at once (Maekawa at grazing incidence); the shadow test's
+        running mean takes half a second to see it, and the filter, meanwhile, is pulled
+        toward the edge. A step: the state holds for ``los_drop_s`` at most after the last
+        window at the reference level, and until the level is back within half of the fall
+        (one window's scatter must not let an edge bearing through). What the caller does
+        with it: see :meth:`update` (only while another array is heard at its level)."""
+        cfg = self.cfg
+        if (cfg.los_drop_db <= 0 or self._filter is None or st.lev_n < cfg.los_shadow_warmup
+                or not math.isfinite(ob.level_db)):
+            return False
+        drop = st.lev_ref - self._source_level_db(self._filter.position, st, ob)
+        recent = t_h - st.lev_ok_t <= cfg.los_drop_s
+        st.lev_dropped = recent and drop > (0.5 if st.lev_dropped else 1.0) * cfg.los_drop_db
+        if drop < cfg.los_drop_db and not st.lev_dropped:
+            st.lev_ok_t = t_h
+        return st.lev_dropped
 
     def _source_level_db(self, p: np.ndarray, st: _ArrayState, ob: Observation) -> float:
         """The level the drone would have at 1 m: ``level + 20 log10 r`` at position ``p``

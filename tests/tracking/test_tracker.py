@@ -278,3 +278,53 @@ def test_a_path_grazing_an_edge_is_reported_nlos_by_its_level(square_one_array):
     assert loud > 0.95 and loud == loud_off   # (1.00)
     assert after == after_off           # the shadow ends with the drop
     assert np.array_equal(pos, pos_off)
+
+
+SEED_EDGE = 20261217
+
+
+def test_a_bearing_round_an_edge_does_not_pull_the_track_while_another_array_hears_it():
+    """The warehouse's north aisle, in miniature: the drone flies along array A's line of
+    sight (A's bearing does not tell how far it has come), past the edge of an obstacle that
+    hides it from array B. For 2 s B's DoA still comes, round the edge: it points at the
+    edge and is 6 dB down (Maekawa at grazing: >= 4.8 dB); then B goes deaf. Taken as a LoS
+    bearing it drags the track back toward the edge; ``los_drop_db`` marks those windows
+    NLoS while A is heard at its usual level. (A lone array's bearing is kept.)"""
+    from tests.tracking.synth import Seg, build_truth, synthesize
+
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
+            Seg("horizontal", 10.0, move_m=(12.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
+    truth = build_truth((2.0, 2.0, 0.3), segs)
+    arrays = [placement("a", (-10.0, 2.3, 0.05)), placement("b", (6.0, -5.0, 0.05))]
+    run = synthesize(truth, arrays, np.random.default_rng(SEED_EDGE))
+    t_edge = 10.5                                  # the drone passes the edge at x ~ 8.5
+    c_b = np.array(arrays[1].position_m)
+    d = truth.at(t_edge) - c_b
+    az_edge, el_edge = float(np.arctan2(d[1], d[0])), float(np.arctan2(d[2], np.hypot(d[0], d[1])))
+    rng = np.random.default_rng(SEED_EDGE + 1)
+    windows = []
+    for obs in run.windows:
+        a, b = obs
+        t = b.t_s
+        if t_edge <= t < t_edge + 2.0 and b.doa is not None:
+            doa = DoaEstimate(az_edge + rng.normal(0, 0.01), el_edge + rng.normal(0, 0.01), 0.3, b.doa.sharpness,
+                              b.doa.residual_s)
+            b = dataclasses.replace(b, doa=doa, level_db=b.level_db - 6.0)
+        elif t >= t_edge + 2.0:
+            b = dataclasses.replace(b, doa=None, level_db=b.level_db - 15.0)
+        windows.append([a, b])
+
+    def transit_error(**cfg) -> float:
+        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s,
+                      config=dataclasses.replace(SYNTH_CFG, **cfg))
+        err = []
+        for obs in windows:
+            e = trk.update(obs[0].t_s, obs)
+            if e is not None and t_edge + 0.5 <= e.t_s < t_edge + 2.5:
+                err.append(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s)))
+        return float(np.mean(err))
+
+    with_rule, without = transit_error(), transit_error(los_drop_db=0.0)
+    assert without > 1.5                  # (measured 2.00 m)
+    assert with_rule < 0.6                # (measured 0.25 m; seeds SEED_EDGE - 6 .. - 1: 0.28-0.57 m on
+                                          # five, 1.03 on one, against 1.96-2.03 without)
