@@ -32,7 +32,8 @@ class WavInfo:
 
 
 def wav_info(path: Path) -> WavInfo:
-    """Header of a WAV file without reading its samples (float WAVs included)."""
+    """Header of a WAV file, its samples memory-mapped, not read (24-bit WAVs, which
+    cannot be mapped, are read whole)."""
     rate, x = _samples(path)
     n_ch = 1 if x.ndim == 1 else x.shape[1]
     return WavInfo(int(rate), int(n_ch), int(x.shape[0]))

@@ -312,7 +312,7 @@ class _ArrayState:
         self.weak_k = 0        # windows since the last weak-azimuth update
         self.weak_rej = 0      # weak azimuths gated out in a row (on the route)
         self.usable = 1.0      # running share of windows with a DoA above the quality floor
-        self.lev_n = 0         # windows of source level seen (los_shadow_db)
+        self.lev_n = 0         # windows of source level seen (los_shadow_db, los_drop_db)
         self.lev_fast = 0.0    # running mean of the source level (dB)
         self.lev_ref = 0.0     # a slower mean of that: the LoS reference (dB)
         self.lev_ok_t = -math.inf  # the last LoS window at the reference level (los_drop_db)
@@ -397,6 +397,8 @@ class Tracker:
         else:
             self._motion_cfg = config.motion
         cap = int(math.ceil(config.history_s / 0.05)) + 8
+        # the shadow report and the level-drop rule read one running source level per array
+        self._level_tests = config.los_shadow_db > 0 or config.los_drop_db > 0
         self.arrays = {a.id: _ArrayState(ArrayPose(a), config, mode, cap) for a in arrays}
         self._level_index = {a.id: k for k, a in enumerate(arrays)}
         # one source-level state per array and per path type (LoS / NLoS: an obstacle adds
@@ -485,8 +487,11 @@ class Tracker:
             st = self.arrays[ob.array_id]
             u = self._doa_unit(ob)
             st.usable += self.cfg.el_bad_report_rate * ((0.0 if u is None else 1.0) - st.usable)
-            if u is not None and self._filter is not None and self.cfg.los_shadow_db > 0:
-                self._shadow_sample(st, ob, dt)
+            # the source level at the filter's range, once per window for both level tests
+            src = None
+            if u is not None and self._filter is not None and self._level_tests and math.isfinite(ob.level_db):
+                src = self._source_level_db(self._filter.position, st, ob)
+                self._shadow_sample(st, src, dt)
             if u is None and self.cfg.weak_az:
                 self._weak_push(st, t_h, ob)
             inlier = True
@@ -502,7 +507,7 @@ class Tracker:
             # an array whose elevation keeps disagreeing with the direct path's (a reflection
             # or a diffraction dominates) is NLoS too: its azimuth only is used
             nlos = nlos or (self.mode == "aim" and st.el_bad >= 0.5)
-            if u is not None and not nlos and self._level_dropped(st, ob, t_h):
+            if src is not None and not nlos and self._level_dropped(st, src, t_h):
                 dropped.append(len(per))
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
@@ -961,16 +966,13 @@ class Tracker:
             f = self._filter
         return self._estimate(t_e, f.position, f.velocity, f.P[:6, :6], motion, per, used_los)
 
-    def _shadow_sample(self, st: _ArrayState, ob: Observation, dt: float) -> None:
-        """One window of ``los_shadow_db``: the source level ``level + 20 log10 r`` at the
-        filter's range, its running mean, and a slower mean of that (time constant
+    def _shadow_sample(self, st: _ArrayState, src: float, dt: float) -> None:
+        """One window of the level tests: the source level ``src`` (``level + 20 log10 r`` at
+        the filter's range), its running mean, and a slower mean of that (time constant
         ``los_shadow_ref_s``, ten times longer while shadowed: a shadow starts with a step of
         >= 4.8 dB, which the slow mean must not follow; the rotors' own loudness changes in
         a climb or a turn, which both means follow)."""
-        if not math.isfinite(ob.level_db):
-            return
         cfg = self.cfg
-        src = self._source_level_db(self._filter.position, st, ob)
         if st.lev_n == 0:
             st.lev_fast = st.lev_ref = src
         st.lev_n += 1
@@ -978,7 +980,7 @@ class Tracker:
         tau = cfg.los_shadow_ref_s * (10.0 if st.shadowed(cfg) else 1.0)
         st.lev_ref += min(dt / tau, 1.0) * (st.lev_fast - st.lev_ref)
 
-    def _level_dropped(self, st: _ArrayState, ob: Observation, t_h: float) -> bool:
+    def _level_dropped(self, st: _ArrayState, src: float, t_h: float) -> bool:
         """Has this array's source level just fallen ``los_drop_db`` below its LoS reference?
 
         A path that has just gone round an edge keeps a LoS-looking DoA (it points at the
@@ -989,10 +991,9 @@ class Tracker:
         (one window's scatter must not let an edge bearing through). What the caller does
         with it: see :meth:`update` (only while another array is heard at its level)."""
         cfg = self.cfg
-        if (cfg.los_drop_db <= 0 or self._filter is None or st.lev_n < cfg.los_shadow_warmup
-                or not math.isfinite(ob.level_db)):
+        if cfg.los_drop_db <= 0 or st.lev_n < cfg.los_shadow_warmup:
             return False
-        drop = st.lev_ref - self._source_level_db(self._filter.position, st, ob)
+        drop = st.lev_ref - src
         recent = t_h - st.lev_ok_t <= cfg.los_drop_s
         st.lev_dropped = recent and drop > (0.5 if st.lev_dropped else 1.0) * cfg.los_drop_db
         if drop < cfg.los_drop_db and not st.lev_dropped:

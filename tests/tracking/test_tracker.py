@@ -16,7 +16,7 @@ import pytest
 from aim_mav.config import load_drone
 from aim_mav.records import BpfEstimate, DoaEstimate, Observation
 from aim_mav.tracking import Aids, Tracker, TrackerConfig, TrackingError
-from tests.tracking.synth import SynthRun, placement
+from tests.tracking.synth import Seg, SynthRun, build_truth, placement, synthesize
 
 
 # the synthetic observations have no ceiling reflection: no elevation-bias correction
@@ -290,8 +290,6 @@ def test_a_bearing_round_an_edge_does_not_pull_the_track_while_another_array_hea
     edge and is 6 dB down (Maekawa at grazing: >= 4.8 dB); then B goes deaf. Taken as a LoS
     bearing it drags the track back toward the edge; ``los_drop_db`` marks those windows
     NLoS while A is heard at its usual level. (A lone array's bearing is kept.)"""
-    from tests.tracking.synth import Seg, build_truth, synthesize
-
     segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
             Seg("horizontal", 10.0, move_m=(12.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
     truth = build_truth((2.0, 2.0, 0.3), segs)
