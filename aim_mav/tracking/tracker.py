@@ -428,6 +428,7 @@ class Tracker:
         self._leg_speeds = _RunningMedian(400)
         self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
         self._seg_t = -math.inf           # when the route segment last advanced
+        self._seg_left = False            # ... and the drone was heard flying along it since
         self._still_since: float | None = None
         self._still_at = np.zeros(3)
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
@@ -1571,8 +1572,7 @@ class Tracker:
             scores += sc
         if n_b == 0:
             if along >= L and seg + 1 < route.shape[0] - 1:
-                self._route_seg = seg + 1          # deaf: dead-reckoned past the end
-                self._seg_t = self._t_last
+                self._enter_segment(seg + 1)       # deaf: dead-reckoned past the end
             return
         k_best = seg + int(np.argmin(scores))
         if k_best == seg and along >= L - 0.5 and self._route_turns_back(seg):
@@ -1594,6 +1594,7 @@ class Tracker:
         """Route segment ``k`` becomes the current one (its start time now, no candidate)."""
         self._route_seg = k
         self._seg_t = self._t_last
+        self._seg_left = False
         self._route_cand, self._route_cand_n = -1, 0
 
     def _route_turns_back(self, k: int) -> bool:
@@ -1660,6 +1661,13 @@ class Tracker:
                     break
             self._still_since = None
 
+    def _flies_along_segment(self, f: AimFilter) -> bool:
+        """Does the track fly along the current route segment, away from its start, at more
+        than 0.5 m/s? (Arriving at a corner, the velocity points along the previous segment.)"""
+        d = self._route[self._route_seg + 1] - self._route[self._route_seg]
+        n = math.hypot(float(d[0]), float(d[1]))
+        return n > 1e-6 and float(f.velocity[0] * d[0] + f.velocity[1] * d[1]) / n > 0.5
+
     def _apply_aids(self, t_e: float, f: AimFilter, per, count: bool) -> None:
         """Altitude and route aids on ``f``. The route's progress (segment, pauses) is one
         state for both radial-sign hypotheses: only the counted one (``count``) moves it, or
@@ -1675,10 +1683,12 @@ class Tracker:
                 self._route_segment_from_bearings(per, f.position)
                 if not deaf:
                     self._route_dwell_watch(f)
+                    self._seg_left |= self._flies_along_segment(f)
             dwell = self._dwell_s
-            if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell:
+            if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell and not self._seg_left:
                 # deaf at a waypoint: the drone pauses there as long as it did at the
-                # waypoints it was heard at
+                # waypoints it was heard at (unless it was heard leaving already: a segment
+                # recognised late, once the drone flew it, is no pause)
                 f.zero_velocity((0, 1), cfg.route_speed_sigma_m_s)
             elif deaf and self._leg_speed > 0.2:
                 # no DoA at all (deep NLoS): the drone follows its route; keep it moving along

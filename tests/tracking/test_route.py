@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from aim_mav.records import Observation
 from aim_mav.tracking import Aids, Tracker, TrackerConfig
 from tests.tracking.synth import Seg, build_truth, placement, synthesize, track_errors
 
@@ -83,3 +84,42 @@ def test_the_mirrored_hypothesis_snaps_itself_not_the_route_to_a_weak_azimuth():
         trk._weak_update(f, st, trk._filter.t_s, 0.0, count)
         assert np.linalg.norm(f.position[:2] - target[:2]) < 0.3, count   # snapped onto segment 2
         assert trk._route_seg == seg_after, count
+
+
+def _on_the_last_leg_flying_at(trk: Tracker, speed_m_s: float):
+    """A copy of the filter on segment 2 (north from MIRROR_ROUTE[2]), flying north at
+    ``speed_m_s``; segment 2 just entered, with a learnt pause of 3 s at the waypoints."""
+    trk._dwell_s, trk._leg_speed = 3.0, 1.0
+    trk._enter_segment(2)
+    f = trk._filter.copy()
+    f.ekf.x[:3, 0] = np.array(MIRROR_ROUTE[2]) + (0.0, 1.0, 0.0)
+    f.ekf.x[3:6, 0] = (0.0, speed_m_s, 0.0)
+    return f
+
+
+def test_a_segment_recognised_once_the_drone_flies_it_is_no_pause_when_the_arrays_go_deaf():
+    """Deaf just after the route advanced, the drone is held at the waypoint for the pause
+    learnt at the others, unless it was heard flying the new segment already: the bearings
+    often recognise a segment only once the drone is on it (warehouse tuning render, seed 0:
+    at 2 m/s into region C the track stood still for 2 s, 4 m behind)."""
+    trk = _midway_on_the_first_level_leg()
+    st = trk.arrays["a1"]
+    ob = Observation(trk._filter.t_s, "a1", None, None)
+
+    def heard(f):   # one LoS bearing toward the filter's own position
+        d = st.pose.rotation.T @ (f.position - st.pose.centre_m)
+        return [(st, ob, d / np.linalg.norm(d), None, False)]
+
+    for heard_first, speed_after in ((False, 0.0), (True, 1.0)):
+        f = _on_the_last_leg_flying_at(trk, 1.0)
+        if heard_first:
+            trk._apply_aids(f.t_s, f, heard(f), count=True)
+        for _ in range(5):                    # five deaf windows
+            trk._apply_aids(f.t_s, f, [], count=True)
+        assert abs(f.velocity[1] - speed_after) < 0.15, heard_first
+
+    # arriving at the corner, the velocity points along the previous segment: still a pause
+    f = _on_the_last_leg_flying_at(trk, 0.0)
+    f.ekf.x[3:6, 0] = (1.0, 0.0, 0.0)
+    trk._apply_aids(f.t_s, f, heard(f), count=True)
+    assert not trk._seg_left
