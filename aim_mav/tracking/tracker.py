@@ -227,6 +227,10 @@ class TrackerConfig:
     use_level: bool = True                 # spherical-spreading level as a range cue (a state per array)
     level_meas_sigma_db: float = 2.0       # level measurement rms in the filter
     level_nlos_sigma_db: float = 4.0       # NLoS: a diffracted path's level wanders more
+    # random walk of each array's source levels (dB^2/s): slow drifts such as battery sag. The
+    # geometry's ups and downs (directivity, reflections: +-1.5 dB on the renders) are no
+    # drift, and a 10x faster walk let a range error built up in flight pass as a louder drone
+    level_walk_db2_s: float = 0.001
     level_db_per_thrust_decade: float = 0.0  # loudness vs thrust (S = sum F^2); 0: not modelled
     level_sigma_db: float = 3.0            # per-window level scatter, for the radial-sign evidence
     max_speed_m_s: float = 6.0             # horizontal speed bound (indoor flight)
@@ -1071,7 +1075,7 @@ class Tracker:
         else:
             a_in = 0.0
         dt_pred = t_e - f.t_s
-        f.predict(t_e, q_h=q_h, q_v=q_v, a_z_m_s2=a_in)
+        f.predict(t_e, q_h=q_h, q_v=q_v, a_z_m_s2=a_in, q_level=cfg.level_walk_db2_s)
 
         # ---- bearings from LoS arrays
         used_los = False

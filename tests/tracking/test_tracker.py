@@ -275,7 +275,9 @@ def test_a_path_grazing_an_edge_is_reported_nlos_by_its_level(square_one_array):
     # without the level test the DoAs read LoS at first; the level then pulls the range
     # out and the elevation disagrees now and then (0.74)
     assert shadow_off > 0.6
-    assert loud > 0.95 and loud == loud_off   # (1.00)
+    # (1.00 without the test; with it one window, 0.7 s after the rise ends: the stiff source
+    # level took the rise as range, and the range comes back over a few windows)
+    assert loud > 0.95 and (loud_off - loud) * 120 <= 1.0 + 1e-9
     assert after == after_off           # the shadow ends with the drop
     assert np.array_equal(pos, pos_off)
 
