@@ -215,6 +215,8 @@ class TrackerConfig:
     weak_max_iqr_deg: float = 30.0         # ... agreeing this well (interquartile range)
     weak_update_every: int = 5             # one update per this many windows (medians overlap)
     weak_relock_n: int = 3                 # on a route: this many rejections in a row, on the route, snap to it
+    weak_relock_ahead_m: float = 1.5       # ... unless that is further along the route than this (deaf, a
+                                           # drone pauses: it does not race ahead of a track at its leg speed)
     az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
@@ -426,6 +428,7 @@ class Tracker:
         # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
         self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._route_levels: dict[int, bool] = {}
+        self._route_cum: np.ndarray | None = None   # distance along the route to each waypoint
         self._route_rr = np.eye(2) * config.route_sigma_m**2
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
@@ -1413,7 +1416,9 @@ class Tracker:
         if self._route is None:
             return
         hit = self._route_ray_point(st.pose, az, sigma, f.position)
-        if hit is None:
+        if hit is None or self._route_foot(hit[0], hit[1])[0] - self._track_progress(f.position) > cfg.weak_relock_ahead_m:
+            # (a path round an obstacle's corner meets the next segment far ahead: the drone
+            # pauses while deaf, it does not race ahead of a track dead-reckoned at its speed)
             st.weak_rej = 0
             return
         st.weak_rej += 1
@@ -1430,6 +1435,25 @@ class Tracker:
             if seg != self._route_seg:
                 self._enter_segment(seg)
             self._resets += 1
+
+    def _route_foot(self, k: int, p: np.ndarray) -> tuple[float, float]:
+        """(distance along the route to ``p``'s foot on segment ``k``, clamped to the segment;
+        ``p``'s distance from that foot)."""
+        route = self._route
+        if self._route_cum is None:
+            self._route_cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))]
+        a, ab = route[k], route[k + 1] - route[k]
+        n = _norm3(ab)
+        s = 0.0 if n < 1e-9 else min(max(float((p - a) @ ab) / n, 0.0), n)
+        foot = a if n < 1e-9 else a + (s / n) * ab
+        return float(self._route_cum[k]) + s, _norm3(p - foot)
+
+    def _track_progress(self, p: np.ndarray) -> float:
+        """Distance along the route to ``p``, on the current or the next segment, whichever is
+        nearer (dead-reckoned past a corner, the track may already be on the next)."""
+        k = self._route_seg
+        feet = [self._route_foot(j, p) for j in range(k, min(k + 2, self._route.shape[0] - 1))]
+        return min(feet, key=lambda x: x[1])[0]
 
     def _route_ray_point(self, pose: ArrayPose, az_rad: float, sigma_rad: float, f_pos: np.ndarray
                          ) -> tuple[int, np.ndarray, float] | None:

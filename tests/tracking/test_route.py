@@ -123,3 +123,28 @@ def test_a_segment_recognised_once_the_drone_flies_it_is_no_pause_when_the_array
     f.ekf.x[3:6, 0] = (1.0, 0.0, 0.0)
     trk._apply_aids(f.t_s, f, heard(f), count=True)
     assert not trk._seg_left
+
+
+def test_a_weak_azimuth_far_ahead_along_the_route_does_not_snap_the_track():
+    """A drone dead-reckoned along its route at the leg's speed pauses while deaf; it does
+    not race ahead. A weak azimuth whose ray meets the route further on than
+    ``weak_relock_ahead_m`` is a path round an obstacle's corner (warehouse tuning render,
+    seed 3: a snap 6.6 m ahead onto the next leg, region B 0.91 -> 0.67 m without it); one
+    that meets it behind the track still snaps it back."""
+    trk = _midway_on_the_first_level_leg(weak_update_every=1, weak_relock_n=1)
+    st = trk.arrays["a1"]
+    start = trk._filter.position.copy()
+
+    def snapped_to(target) -> np.ndarray:
+        d = st.pose.rotation.T @ (np.asarray(target, float) - st.pose.centre_m)
+        trk._weak_azimuth = lambda st, t_h: (float(np.arctan2(d[1], d[0])), np.radians(0.5))
+        f = trk._filter.copy()
+        f.ekf.x[:3, 0] = start
+        st.weak_k = 1
+        trk._weak_update(f, st, trk._filter.t_s, 0.0, False)
+        return f.position
+
+    ahead = snapped_to((10.0, 5.0, 1.5))            # on segment 2, ~7 m further along
+    assert np.linalg.norm(ahead[:2] - start[:2]) < 0.3
+    behind = snapped_to((start[0] - 1.5, 2.0, 1.5))  # 1.5 m back along segment 1
+    assert np.linalg.norm(behind[:2] - (start[0] - 1.5, 2.0)) < 0.3
