@@ -215,8 +215,10 @@ class TrackerConfig:
     weak_max_iqr_deg: float = 30.0         # ... agreeing this well (interquartile range)
     weak_update_every: int = 5             # one update per this many windows (medians overlap)
     weak_relock_n: int = 3                 # on a route: this many rejections in a row, on the route, snap to it
-    weak_relock_ahead_m: float = 1.5       # ... unless that is further along the route than this (deaf, a
-                                           # drone pauses: it does not race ahead of a track at its leg speed)
+    # ... unless that is further along the route than this: deaf, a drone pauses, it does not
+    # race ahead; the track falls behind only by the pause learnt at the other waypoints
+    # (longer than the drone's stop) and a low leg speed, 1-3 m
+    weak_relock_ahead_m: float = 3.0
     az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
