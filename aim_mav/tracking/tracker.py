@@ -215,9 +215,9 @@ class TrackerConfig:
     weak_max_iqr_deg: float = 30.0         # ... agreeing this well (interquartile range)
     weak_update_every: int = 5             # one update per this many windows (medians overlap)
     weak_relock_n: int = 3                 # on a route: this many rejections in a row, on the route, snap to it
-    # ... unless that is further along the route than this: deaf, a drone pauses, it does not
-    # race ahead; the track falls behind only by the pause learnt at the other waypoints
-    # (longer than the drone's stop) and a low leg speed, 1-3 m
+    # ... unless that is on the next segment, further along the route than this: a track held
+    # at a waypoint for the pause learnt at the others (longer than the drone's stop) or
+    # dead-reckoned at a low leg speed lags by 1-3 m when the drone turns a corner
     weak_relock_ahead_m: float = 3.0
     az_gate_chi2: float = 9.0
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
@@ -1418,9 +1418,10 @@ class Tracker:
         if self._route is None:
             return
         hit = self._route_ray_point(st.pose, az, sigma, f.position)
-        if hit is None or self._route_foot(hit[0], hit[1])[0] - self._track_progress(f.position) > cfg.weak_relock_ahead_m:
-            # (a path round an obstacle's corner meets the next segment far ahead: the drone
-            # pauses while deaf, it does not race ahead of a track dead-reckoned at its speed)
+        if hit is None or (hit[0] != self._route_seg and
+                           self._route_foot(hit[0], hit[1])[0] - self._track_progress(f.position) > cfg.weak_relock_ahead_m):
+            # (a path round an obstacle's corner that meets the next segment far ahead; along
+            # the current one a track held at a waypoint, or stuck, may lag by many metres)
             st.weak_rej = 0
             return
         st.weak_rej += 1

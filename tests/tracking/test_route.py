@@ -125,26 +125,35 @@ def test_a_segment_recognised_once_the_drone_flies_it_is_no_pause_when_the_array
     assert not trk._seg_left
 
 
-def test_a_weak_azimuth_far_ahead_along_the_route_does_not_snap_the_track():
-    """A drone dead-reckoned along its route at the leg's speed pauses while deaf; it does
-    not race ahead. A weak azimuth whose ray meets the route further on than
-    ``weak_relock_ahead_m`` is a path round an obstacle's corner (warehouse tuning render,
-    seed 3: a snap 6.6 m ahead onto the next leg, region B 0.91 -> 0.67 m without it); one
-    that meets it behind the track still snaps it back."""
+def test_a_weak_azimuth_far_ahead_on_the_next_segment_does_not_snap_the_track():
+    """Deaf on a route, weak azimuths that keep missing the track snap it to where their ray
+    meets the route. On the next segment, further along than ``weak_relock_ahead_m``, the
+    ray is a path round an obstacle's corner (warehouse tuning render, seed 3: a snap 6.6 m
+    ahead onto the next leg while the drone was still coming up the aisle; region B 0.91 ->
+    0.67 m without it). Along the current segment a track may lag that far (held at the
+    waypoint, or stuck), and behind it the drone paused: those still snap."""
     trk = _midway_on_the_first_level_leg(weak_update_every=1, weak_relock_n=1)
     st = trk.arrays["a1"]
-    start = trk._filter.position.copy()
+    midway = trk._filter.position.copy()
 
-    def snapped_to(target) -> np.ndarray:
-        d = st.pose.rotation.T @ (np.asarray(target, float) - st.pose.centre_m)
+    def snapped(target, at=midway, next_segment=False) -> np.ndarray:
+        target = np.asarray(target, float)
+        d = st.pose.rotation.T @ (target - st.pose.centre_m)
         trk._weak_azimuth = lambda st, t_h: (float(np.arctan2(d[1], d[0])), np.radians(0.5))
+        if next_segment:   # (from this array every ray to segment 2 crosses segment 1 first)
+            trk._route_ray_point = lambda pose, az, sigma, f_pos: (2, target, 0.3)
         f = trk._filter.copy()
-        f.ekf.x[:3, 0] = start
+        f.ekf.x[:3, 0] = at
         st.weak_k = 1
         trk._weak_update(f, st, trk._filter.t_s, 0.0, False)
-        return f.position
+        del trk._weak_azimuth
+        if next_segment:
+            del trk._route_ray_point
+        return f.position[:2]
 
-    ahead = snapped_to((10.0, 5.0, 1.5))            # on segment 2, ~7 m further along
-    assert np.linalg.norm(ahead[:2] - start[:2]) < 0.3
-    behind = snapped_to((start[0] - 1.5, 2.0, 1.5))  # 1.5 m back along segment 1
-    assert np.linalg.norm(behind[:2] - (start[0] - 1.5, 2.0)) < 0.3
+    far = (10.0, 5.0, 1.5)                       # on segment 2, 8.6 m along the route
+    assert np.linalg.norm(snapped(far, next_segment=True) - midway[:2]) < 0.3
+    near = (10.0, 3.0, 1.5)                      # on segment 2, 2.5 m along from (8.5, 2)
+    assert np.linalg.norm(snapped(near, at=np.array([8.5, 2.0, 1.5]), next_segment=True) - near[:2]) < 0.3
+    for target in ((midway[0] + 5.0, 2.0, 1.5), (midway[0] - 1.5, 2.0, 1.5)):   # on segment 1
+        assert np.linalg.norm(snapped(target) - target[:2]) < 0.3, target
