@@ -178,6 +178,7 @@ class TrackerConfig:
     tilt_noise_floor: float = 0.0005       # of S / S_h - 1, subtracted before eq. 3's arccos
     speed_los_memory_s: float = 5.0       # acoustic speed used up to this long after the last LoS bearing
     speed_max_arrays: int = 1              # ... applied only with at most this many LoS arrays (0: never)
+    speed_max_site_arrays: int = 1         # ... and only at a site with at most this many arrays
     speed_sigma_m_s: float = 0.3          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
     altitude_sigma_m: float = 0.1
     route_sigma_m: float = 0.3
@@ -1221,10 +1222,13 @@ class Tracker:
                 sv = math.sqrt(max(f.P[3, 3] + f.P[4, 4], 0.0))
                 n_used = sum(1 for st, ob, u, sm, nlos in per if u is not None and not nlos and st.rejects == 0)
                 if (self.speed.speed_m_s > 0.2 and recent_los and math.hypot(vxy[0], vxy[1]) > 1.5 * sv
-                        and n_used <= cfg.speed_max_arrays):
+                        and n_used <= cfg.speed_max_arrays and len(self.arrays) <= cfg.speed_max_site_arrays):
                     # (only where one array leaves the radial speed open: eq. 3 reads the tilt
                     # of a single BPF family, biased low in forward flight, and with several
-                    # arrays in LoS it slowed fast warehouse legs that the bearings tracked)
+                    # arrays in LoS it slowed fast warehouse legs that the bearings tracked. At a
+                    # site of several arrays, a leg on one array's line of sight has the others'
+                    # weak azimuths, their levels and the route: there the speed, 1.6 m/s for
+                    # 2 m/s, only held the track behind)
                     f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.25 * self.speed.speed_m_s)
             elif motion == "vertical" and self._el_moving_t is not None and self._t_last - self._el_moving_t < 1.0:
                 # v_xy = 0 only when a LoS DoA shows the climb's pattern (elevation alone
