@@ -328,3 +328,33 @@ def test_a_bearing_round_an_edge_does_not_pull_the_track_while_another_array_hea
     assert without > 1.5                  # (measured 2.00 m)
     assert with_rule < 0.6                # (measured 0.25 m; seeds SEED_EDGE - 6 .. - 1: 0.28-0.57 m on
                                           # five, 1.03 on one, against 1.96-2.03 without)
+
+
+def _speed_updates(run: SynthRun, monkeypatch, **config) -> int:
+    """How many windows the filter took the acoustic |v_h| (eq. 3) as a pseudo-measurement."""
+    from aim_mav.tracking.aim_filter import AimFilter
+
+    calls = []
+    real = AimFilter.speed
+    monkeypatch.setattr(AimFilter, "speed", lambda self, *a, **k: (calls.append(1), real(self, *a, **k))[1])
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s,
+                  config=TrackerConfig(el_bias_table_deg=(), **config))
+    for obs in run.windows:
+        trk.update(obs[0].t_s, obs)
+    monkeypatch.undo()
+    return len(calls)
+
+
+def test_the_acoustic_speed_is_for_a_site_of_one_array(square_one_array, monkeypatch):
+    """Eq. 3's speed reads low in forward flight (1.6 m/s for 2 m/s on the warehouse renders).
+    With one array it is the radial cue of a leg; at a site of several it only held the track
+    behind while a single array was in LoS (warehouse tuning renders, region C 0.41 -> 0.25 m
+    mean without it), so it is not applied there even when three of four arrays are blocked."""
+    from tests.tracking.conftest import SEED, corners_4
+    from tests.tracking.synth import square_flight
+
+    one_in_los = synthesize(square_flight(10.0), corners_4(), np.random.default_rng(SEED + 3),
+                            nlos={a: [(8.0, 40.0)] for a in ("a2", "a3", "a4")})
+    assert _speed_updates(square_one_array, monkeypatch) > 50
+    assert _speed_updates(one_in_los, monkeypatch, speed_max_site_arrays=4) > 50   # the case exists
+    assert _speed_updates(one_in_los, monkeypatch) == 0
