@@ -176,7 +176,7 @@ class AimFilter:
         return self.ekf.x[3:6, 0]
 
     # ------------------------------------------------------------------ predict
-    def predict(self, t_s: float, *, q_h: float, q_v: float, a_z_m_s2: float = 0.0, q_level: float = 0.001) -> None:
+    def predict(self, t_s: float, *, q_h: float, q_v: float, q_level: float, a_z_m_s2: float = 0.0) -> None:
         """Propagate to ``t_s`` with white-acceleration densities ``q_h, q_v`` (m^2/s^3) and a
         random walk of density ``q_level`` (dB^2/s) for the source levels."""
         dt = float(t_s) - self.t_s

@@ -177,8 +177,7 @@ class TrackerConfig:
     q_coast_pos: float = 0.05              # extra position random walk (m^2/s) without LoS bearings
     tilt_noise_floor: float = 0.0005       # of S / S_h - 1, subtracted before eq. 3's arccos
     speed_los_memory_s: float = 5.0       # acoustic speed used up to this long after the last LoS bearing
-    speed_max_arrays: int = 1              # ... applied only with at most this many LoS arrays (0: never)
-    speed_max_site_arrays: int = 1         # ... and only at a site with at most this many arrays
+    speed_max_site_arrays: int = 1         # ... applied only at a site with at most this many arrays (0: never)
     speed_sigma_m_s: float = 0.3          # acoustic |v_h| pseudo-measurement (eq. 3 integrated)
     altitude_sigma_m: float = 0.1
     route_sigma_m: float = 0.3
@@ -431,7 +430,9 @@ class Tracker:
         # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
         self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._route_levels: dict[int, bool] = {}
-        self._route_cum: np.ndarray | None = None   # distance along the route to each waypoint
+        # distance along the route to each waypoint
+        self._route_cum = (None if self._route is None else
+                           np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(self._route, axis=0), axis=1))])
         self._route_rr = np.eye(2) * config.route_sigma_m**2
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
@@ -1081,7 +1082,7 @@ class Tracker:
         else:
             a_in = 0.0
         dt_pred = t_e - f.t_s
-        f.predict(t_e, q_h=q_h, q_v=q_v, a_z_m_s2=a_in, q_level=cfg.level_walk_db2_s)
+        f.predict(t_e, q_h=q_h, q_v=q_v, q_level=cfg.level_walk_db2_s, a_z_m_s2=a_in)
 
         # ---- bearings from LoS arrays
         used_los = False
@@ -1220,15 +1221,13 @@ class Tracker:
                 # bearings it would push the track along a wrong heading, so it waits
                 vxy = f.velocity[:2]
                 sv = math.sqrt(max(f.P[3, 3] + f.P[4, 4], 0.0))
-                n_used = sum(1 for st, ob, u, sm, nlos in per if u is not None and not nlos and st.rejects == 0)
                 if (self.speed.speed_m_s > 0.2 and recent_los and math.hypot(vxy[0], vxy[1]) > 1.5 * sv
-                        and n_used <= cfg.speed_max_arrays and len(self.arrays) <= cfg.speed_max_site_arrays):
+                        and len(self.arrays) <= cfg.speed_max_site_arrays):
                     # (only where one array leaves the radial speed open: eq. 3 reads the tilt
-                    # of a single BPF family, biased low in forward flight, and with several
-                    # arrays in LoS it slowed fast warehouse legs that the bearings tracked. At a
-                    # site of several arrays, a leg on one array's line of sight has the others'
-                    # weak azimuths, their levels and the route: there the speed, 1.6 m/s for
-                    # 2 m/s, only held the track behind)
+                    # of a single BPF family, biased low in forward flight, 1.6 m/s for 2 m/s.
+                    # With several arrays in LoS it slowed fast warehouse legs that the bearings
+                    # tracked, and with one, a leg on its line of sight, the others' weak
+                    # azimuths, levels and the route do better: it held the track behind)
                     f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.25 * self.speed.speed_m_s)
             elif motion == "vertical" and self._el_moving_t is not None and self._t_last - self._el_moving_t < 1.0:
                 # v_xy = 0 only when a LoS DoA shows the climb's pattern (elevation alone
@@ -1422,10 +1421,13 @@ class Tracker:
         if self._route is None:
             return
         hit = self._route_ray_point(st.pose, az, sigma, f.position)
-        if hit is None or (hit[0] != self._route_seg and
-                           self._route_foot(hit[0], hit[1])[0] - self._track_progress(f.position) > cfg.weak_relock_ahead_m):
+        if hit is not None and hit[0] != self._route_seg:
             # (a path round an obstacle's corner that meets the next segment far ahead; along
             # the current one a track held at a waypoint, or stuck, may lag by many metres)
+            _, _, foot, k = _route_normal(self._route, f.position, self._route_seg)
+            if self._route_progress(hit[0], hit[1]) - self._route_progress(k, foot) > cfg.weak_relock_ahead_m:
+                hit = None
+        if hit is None:
             st.weak_rej = 0
             return
         st.weak_rej += 1
@@ -1443,24 +1445,9 @@ class Tracker:
                 self._enter_segment(seg)
             self._resets += 1
 
-    def _route_foot(self, k: int, p: np.ndarray) -> tuple[float, float]:
-        """(distance along the route to ``p``'s foot on segment ``k``, clamped to the segment;
-        ``p``'s distance from that foot)."""
-        route = self._route
-        if self._route_cum is None:
-            self._route_cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))]
-        a, ab = route[k], route[k + 1] - route[k]
-        n = _norm3(ab)
-        s = 0.0 if n < 1e-9 else min(max(float((p - a) @ ab) / n, 0.0), n)
-        foot = a if n < 1e-9 else a + (s / n) * ab
-        return float(self._route_cum[k]) + s, _norm3(p - foot)
-
-    def _track_progress(self, p: np.ndarray) -> float:
-        """Distance along the route to ``p``, on the current or the next segment, whichever is
-        nearer (dead-reckoned past a corner, the track may already be on the next)."""
-        k = self._route_seg
-        feet = [self._route_foot(j, p) for j in range(k, min(k + 2, self._route.shape[0] - 1))]
-        return min(feet, key=lambda x: x[1])[0]
+    def _route_progress(self, k: int, foot: np.ndarray) -> float:
+        """Distance along the route to ``foot``, a point on segment ``k``."""
+        return float(self._route_cum[k]) + _norm3(foot - self._route[k])
 
     def _route_ray_point(self, pose: ArrayPose, az_rad: float, sigma_rad: float, f_pos: np.ndarray
                          ) -> tuple[int, np.ndarray, float] | None:
