@@ -439,6 +439,8 @@ class Tracker:
         self._leg_speeds = _RunningMedian(400)
         self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
         self._seg_t = -math.inf           # when the route segment last advanced
+        self._deaf_t0: float | None = None  # deaf on the route since (None: not deaf)
+        self._dt = 0.05                     # the last window step (s)
         self._seg_left = False            # ... and the drone was heard flying along it since
         self._still_since: float | None = None
         self._still_at = np.zeros(3)
@@ -490,6 +492,7 @@ class Tracker:
         t_h = self._check_input(t_s, observations)
         dt = 0.05 if self._t_last is None else max(t_h - self._t_last, 1e-3)
         self._t_last = t_h
+        self._dt = dt
         self._n_updates += 1
 
         # ---- 1. per-array DoA bookkeeping
@@ -1707,6 +1710,10 @@ class Tracker:
                     self._route_dwell_watch(f)
                     self._seg_left |= self._flies_along_segment(f)
             dwell = self._dwell_s
+            if count:
+                self._deaf_t0 = (self._deaf_t0 if self._deaf_t0 is not None else self._t_last) if deaf else None
+            if deaf and self._leg_speed > 0.2:
+                self._widen_progress(f)
             if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell and not self._seg_left:
                 # deaf at a waypoint: the drone pauses there as long as it did at the
                 # waypoints it was heard at (unless it was heard leaving already: a segment
@@ -1726,6 +1733,23 @@ class Tracker:
             h = np.zeros((2, f.n))
             h[0, :3], h[1, :3] = n1, n2
             f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
+
+    def _widen_progress(self, f: AimFilter) -> None:
+        """Deaf on a route, the progress along it is dead-reckoned from the last leg's speed
+        and the pauses learnt. Its error is that speed's error (``route_speed_sigma_m_s``)
+        held all along, and a pause that ends early or late: the along-route sigma grows as
+        ``route_speed_sigma_m_s`` times the time deaf. The speed pseudo-measurements, one a
+        window as if their errors were independent, would otherwise hold it at a few tenths
+        of a metre while the track ran metres ahead of a drone that had stopped."""
+        a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
+        d = (b - a)[:2]
+        n = math.hypot(float(d[0]), float(d[1]))
+        if n < 1e-6:
+            return
+        age = self._t_last - (self._deaf_t0 if self._deaf_t0 is not None else self._t_last)
+        grow = self.cfg.route_speed_sigma_m_s**2 * (age**2 - max(age - self._dt, 0.0) ** 2)
+        s = d / n
+        f.P[:2, :2] += grow * np.outer(s, s)
 
     # ================================================================== paper step
     def _paper_step(self, t_h: float, per, motion: Motion, heard: bool, a_z: float, dt: float) -> Estimate:

@@ -157,3 +157,26 @@ def test_a_weak_azimuth_far_ahead_on_the_next_segment_does_not_snap_the_track():
     assert np.linalg.norm(snapped(near, at=np.array([8.5, 2.0, 1.5]), next_segment=True) - near[:2]) < 0.3
     for target in ((midway[0] + 5.0, 2.0, 1.5), (midway[0] - 1.5, 2.0, 1.5)):   # on segment 1
         assert np.linalg.norm(snapped(target) - target[:2]) < 0.3, target
+
+
+def test_deaf_on_a_route_the_along_route_sigma_grows_with_the_time_deaf():
+    """Deaf on a route, the progress is dead-reckoned at the last leg's speed, pinned every
+    window by a pseudo-measurement of sigma ``route_speed_sigma_m_s``. Its error is that
+    speed's error held all along, so the along-route sigma grows as that sigma times the
+    time deaf. Without this it stayed at 0.1-0.6 m while the track ran up to 10 m ahead in
+    the 3-array warehouse's dead zone (tuning seed 0, region C: 4.06 -> 2.34 m with it,
+    its share of errors inside the reported 95 % ellipsoid 0.67 -> 0.71). Across the route
+    the route itself keeps the sigma small."""
+    trk = _midway_on_the_first_level_leg()
+    trk._leg_speed = 1.0
+    f = trk._filter.copy()
+    sd0 = np.sqrt(np.diag(f.P)[:2])
+    deaf_s, dt = 4.0, 0.05
+    for _ in range(round(deaf_s / dt)):
+        trk._t_last += dt
+        trk._dt = dt
+        trk._apply_aids(f.t_s, f, [], count=True)
+    sd = np.sqrt(np.diag(f.P)[:2])
+    grown = trk.cfg.route_speed_sigma_m_s * deaf_s            # 1.2 m along segment 1 (+x)
+    assert 0.9 * grown < sd[0] < np.hypot(grown, sd0[0]) + 0.05, (sd0, sd)
+    assert sd[1] < 0.35, sd

@@ -6,10 +6,11 @@ and where they keep disagreeing with the dead-reckoned point, snap it onto the r
 
 Figures when the tolerances were set (seed below): 10 m square flown with 2 s pauses at the
 corners, route and take-off aids, LoS until 14 s then every DoA at quality 0 with 6 deg
-azimuth noise and 20 % uniform outliers: mean 3-D error after 14 s 0.67 m with weak
-azimuths, 6.0 m without (dead reckoning runs ahead at each pause, 10 m by the end). Uniformly
-random weak DoAs instead: 6.0 m both ways (never used: their interquartile range is far above
-30 deg).
+azimuth noise and 20 % uniform outliers: mean 3-D error after 14 s 0.43 m with weak
+azimuths, 6.2 m without (dead reckoning runs ahead at each pause, 10 m by the end). Uniformly
+random weak DoAs instead: 6.2 m both ways (never used: their interquartile range is far above
+30 deg). Before the along-route sigma grew with the time deaf it was 0.67 m: the dead-reckoned
+point looked certain, the azimuths were gated out and had to snap the track back instead.
 """
 
 from __future__ import annotations
@@ -53,13 +54,11 @@ def _track(run, aids, **cfg):
 
 def test_weak_azimuths_hold_a_route_through_pauses_the_dead_reckoning_misses():
     run, aids = _weak_run(random_azimuth=False)
-    trk, err = _track(run, aids)
-    trk_off, err_off = _track(run, aids, weak_az=False)
+    _, err = _track(run, aids)
+    _, err_off = _track(run, aids, weak_az=False)
     assert len(err) == len(err_off) > 850          # an estimate every window, deaf or not
-    assert err.mean() < 1.0
+    assert err.mean() < 0.6
     assert err.mean() < 0.3 * err_off.mean()
-    # at least one snap onto the route, counted as a jump (reset_counter)
-    assert trk.summary().resets > trk_off.summary().resets
 
 
 def test_scattered_weak_azimuths_are_not_used():
