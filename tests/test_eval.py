@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aim_mav.cli import main
-from aim_mav.eval.metrics import detection_scores, error_stats, motion_accuracy, position_errors_m
+from aim_mav.eval.metrics import detection_scores, ellipsoid_coverage, error_stats, motion_accuracy, position_errors_m
 from aim_mav.eval.suite import PAPER_SUITE, recording_dir
 from aim_mav.formats import Truth
 from aim_mav.sim import load_scenario
@@ -57,8 +57,31 @@ def test_the_detection_table_says_how_often_a_los_array_is_reported_nlos() -> No
 
     exp = PAPER_SUITE[0]
     no_nlos = ExperimentResult(exp, {}, {}, motion_accuracy_los=0.9, nlos_precision=0.0, nlos_recall=float("nan"),
-                               false_nlos=0.036, rtf=12.0)
+                               false_nlos=0.036, covered_95=0.93, rtf=12.0)
     row = _detection_table([no_nlos]).splitlines()[2]
     cells = [c.strip() for c in row.split("|")]
     # no NLoS in the truth: a precision of 0 says nothing; the false share does
-    assert cells[3:6] == ["n/a", "n/a", "3.6 %"], row
+    assert cells[3:7] == ["n/a", "n/a", "3.6 %", "93 %"], row
+
+
+def test_ellipsoid_coverage_is_95_percent_for_an_honest_covariance_and_less_for_an_overconfident_one() -> None:
+    from aim_mav.records import Estimate
+
+    rng = np.random.default_rng(20261217)
+    n = 4000
+    truth = Truth(np.array([0.0, 100.0]), np.array([[0.0, 0, 1.5], [10.0, 0, 1.5]]), np.zeros(2), ("hover", "hover"))
+    a = rng.normal(size=(3, 3))
+    cov = a @ a.T * 0.05 + np.eye(3) * 0.01             # correlated, 0.1-0.6 m
+    t = np.linspace(1.0, 99.0, n)
+    err = rng.multivariate_normal(np.zeros(3), cov, size=n)
+
+    def estimates(scale: float, status: str = "coasting"):
+        c6 = np.eye(6)
+        c6[:3, :3] = cov * scale
+        return [Estimate(float(ti), tuple(truth.position_at(np.array([ti]))[0] + ei), (0.0, 0.0, 0.0), c6,
+                         "hover", True, 1.0, status) for ti, ei in zip(t, err)]
+
+    honest = ellipsoid_coverage(estimates(1.0), truth)
+    assert abs(honest - 0.95) < 0.015                     # binomial sd 0.0034 at n = 4000
+    assert ellipsoid_coverage(estimates(0.1), truth) < 0.3   # claims 3.2x less than it knows: ~0.15
+    assert np.isnan(ellipsoid_coverage(estimates(1.0, "lost"), truth))   # lost estimates do not count

@@ -15,7 +15,10 @@ import numpy as np
 from aim_mav.formats import Truth
 from aim_mav.records import MOTIONS
 
-__all__ = ["ErrorStats", "position_errors_m", "estimate_errors_m", "error_stats", "motion_accuracy", "detection_scores"]
+__all__ = ["ErrorStats", "position_errors_m", "estimate_errors_m", "error_stats", "motion_accuracy", "detection_scores",
+           "ellipsoid_coverage"]
+
+CHI2_3DOF_95 = 7.814727903251178   # chi-square quantile, 3 degrees of freedom, 0.95
 
 
 @dataclass(frozen=True)
@@ -76,3 +79,25 @@ def detection_scores(predicted: np.ndarray, true: np.ndarray) -> tuple[float, fl
     precision = tp / float(p.sum()) if p.any() else float("nan")
     recall = tp / float(t.sum()) if t.any() else float("nan")
     return precision, recall
+
+
+def ellipsoid_coverage(estimates, truth: Truth) -> float:
+    """Share of the estimates not reported lost whose 3-D error lies inside their own 95 %
+    position ellipsoid (``e^T P^-1 e <= chi2_3(0.95)``, P the estimate's position covariance).
+
+    About 0.95 when the reported covariance is honest; far below when the track claims more
+    than it knows, which is what an autopilot's EKF would be fed. NaN without such estimates.
+    """
+    kept = [e for e in estimates if e.status != "lost"]
+    if not kept:
+        return float("nan")
+    t = np.array([e.t_s for e in kept])
+    err = np.array([e.position_m for e in kept], dtype=float) - truth.position_at(t)
+    cov = np.array([np.asarray(e.covariance, dtype=float)[:3, :3] for e in kept])
+    inside = np.zeros(len(kept), bool)
+    for i, (d, c) in enumerate(zip(err, cov)):
+        try:
+            inside[i] = float(d @ np.linalg.solve(c, d)) <= CHI2_3DOF_95
+        except np.linalg.LinAlgError:   # a singular covariance claims exactness: never honest
+            inside[i] = False
+    return float(inside.mean())

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aim_mav.eval.suite import ExperimentResult
+from aim_mav.eval.suite import REPORT_OFFSET_M, ExperimentResult
 
 __all__ = ["write_report", "report_table", "plot_cdfs"]
 
@@ -53,8 +53,8 @@ def _number(v: float, *, pct: int | None = None) -> str:
 
 def _detection_table(results: Sequence[ExperimentResult]) -> str:
     lines = ["| experiment | motion class correct (LoS frames) | NLoS precision | NLoS recall | "
-             "LoS array-windows reported NLoS | real-time factor |",
-             "|---|---|---|---|---|---|"]
+             "LoS array-windows reported NLoS | errors inside the reported 95 % ellipsoid | real-time factor |",
+             "|---|---|---|---|---|---|---|"]
     seen = set()
     for r in results:
         if r.experiment.scenario in seen or r.experiment.ablation:
@@ -64,7 +64,8 @@ def _detection_table(results: Sequence[ExperimentResult]) -> str:
         # the share of LoS windows reported NLoS beside it)
         precision = r.nlos_precision if np.isfinite(r.nlos_recall) else float("nan")
         lines.append(f"| {r.experiment.label} | {_number(r.motion_accuracy_los, pct=0)} | {_number(precision)} | "
-                     f"{_number(r.nlos_recall)} | {_number(r.false_nlos, pct=1)} | {_number(r.rtf)}× |")
+                     f"{_number(r.nlos_recall)} | {_number(r.false_nlos, pct=1)} | {_number(r.covered_95, pct=0)} | "
+                     f"{_number(r.rtf)}× |")
     return "\n".join(lines)
 
 
@@ -111,12 +112,16 @@ def write_report(results: Sequence[ExperimentResult], out_dir: str | os.PathLike
             notes.append(f"- {r.experiment.figure} {r.experiment.label}: {n}")
     text = "\n\n".join([
         f"# {title}",
-        f"Simulated recordings rendered with seed {seed} and trajectories shifted by {list(offset_m)} m "
-        "(the tracker's defaults were tuned on seed 0 without the shift). Mean 3-D error over every "
-        "estimate of the flight (or of the warehouse region), truth taken at the estimate's emission time.",
+        f"Simulated recordings rendered with seed {seed} and trajectories shifted by {list(offset_m)} m. "
+        f"The tracker's defaults were tuned on seeds 0-3 without a shift, the climb and turn flights also "
+        f"shifted by {list(REPORT_OFFSET_M)} m (`aim-mav evaluate --offset` reports another shift). Mean 3-D "
+        "error over every estimate of the flight (or of the warehouse region), truth taken at the "
+        "estimate's emission time.",
         "## Mean 3-D error",
         report_table(results),
-        "## Motion classes, NLoS detection, speed",
+        "## Motion classes, NLoS detection, covariance, speed",
+        "Default mode. The ellipsoid column: the share of the estimates not reported lost whose error "
+        "lies inside their own reported 95 % position ellipsoid (0.95 when the covariance is honest).",
         _detection_table(results),
         "![error CDFs](cdf.png)",
         "## Notes from the tracker",

@@ -28,6 +28,7 @@ from aim_mav.blas import single_threaded_blas
 from aim_mav.eval.metrics import (
     ErrorStats,
     detection_scores,
+    ellipsoid_coverage,
     error_stats,
     estimate_errors_m,
     motion_accuracy,
@@ -133,6 +134,7 @@ class ExperimentResult:
     nlos_precision: float = float("nan")
     nlos_recall: float = float("nan")
     false_nlos: float = float("nan")              # share of truly LoS array-windows reported NLoS
+    covered_95: float = float("nan")              # default mode: errors inside the reported 95 % ellipsoid
     rtf: float = float("nan")                     # audio seconds tracked per wall second (default mode)
     notes: tuple[str, ...] = ()
 
@@ -242,6 +244,7 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
             los_true = {a.id: los_truth(site, tt, pos, a.id) for a in rec.manifest.arrays}
             any_los = np.any(np.stack(list(los_true.values())), axis=0)
             extra["motion"] = motion_accuracy([e.motion for e in aim.estimates], truth.motion_at(tt), any_los)
+            extra["cover"] = ellipsoid_coverage(aim.estimates, truth)
             if aim.los_by_array:
                 ids = list(los_true)
                 pred = np.array([[not d[a] for a in ids] for d in aim.los_by_array]).ravel()
@@ -263,6 +266,7 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
         nlos_precision=extra.get("p", float("nan")),
         nlos_recall=extra.get("r", float("nan")),
         false_nlos=extra.get("fp", float("nan")),
+        covered_95=extra.get("cover", float("nan")),
         rtf=extra.get("rtf", float("nan")),
         notes=tuple(dict.fromkeys(notes)),
     )
