@@ -1710,8 +1710,10 @@ class Tracker:
                     self._route_dwell_watch(f)
                     self._seg_left |= self._flies_along_segment(f)
             dwell = self._dwell_s
-            if count:
-                self._deaf_t0 = (self._deaf_t0 if self._deaf_t0 is not None else self._t_last) if deaf else None
+            if count and not deaf:
+                self._deaf_t0 = None
+            elif count and self._deaf_t0 is None:
+                self._deaf_t0 = self._t_last
             if deaf and self._leg_speed > 0.2:
                 self._widen_progress(f)
             if deaf and self._leg_speed > 0.2 and self._t_last - self._seg_t < dwell and not self._seg_left:
