@@ -430,9 +430,12 @@ class Tracker:
         # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
         self._route_dirs: dict[tuple[int, str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._route_levels: dict[int, bool] = {}
-        # distance along the route to each waypoint
+        # distance along the route to each waypoint, and each segment's horizontal heading
+        # (a unit vector; None for a vertical segment)
         self._route_cum = (None if self._route is None else
                            np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(self._route, axis=0), axis=1))])
+        self._route_heading: list[np.ndarray | None] = [] if self._route is None else [
+            _unit_or_none((b - a)[:2]) for a, b in zip(self._route[:-1], self._route[1:])]
         self._route_rr = np.eye(2) * config.route_sigma_m**2
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
@@ -1689,9 +1692,8 @@ class Tracker:
     def _flies_along_segment(self, f: AimFilter) -> bool:
         """Does the track fly along the current route segment, away from its start, at more
         than 0.5 m/s? (Arriving at a corner, the velocity points along the previous segment.)"""
-        d = self._route[self._route_seg + 1] - self._route[self._route_seg]
-        n = math.hypot(float(d[0]), float(d[1]))
-        return n > 1e-6 and float(f.velocity[0] * d[0] + f.velocity[1] * d[1]) / n > 0.5
+        s = self._route_heading[self._route_seg]
+        return s is not None and float(f.velocity[0] * s[0] + f.velocity[1] * s[1]) > 0.5
 
     def _apply_aids(self, t_e: float, f: AimFilter, per, count: bool) -> None:
         """Altitude and route aids on ``f``. The route's progress (segment, pauses) is one
@@ -1743,14 +1745,11 @@ class Tracker:
         ``route_speed_sigma_m_s`` times the time deaf. The speed pseudo-measurements, one a
         window as if their errors were independent, would otherwise hold it at a few tenths
         of a metre while the track ran metres ahead of a drone that had stopped."""
-        a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
-        d = (b - a)[:2]
-        n = math.hypot(float(d[0]), float(d[1]))
-        if n < 1e-6:
+        s = self._route_heading[self._route_seg]
+        if s is None:
             return
         age = self._t_last - (self._deaf_t0 if self._deaf_t0 is not None else self._t_last)
         grow = self.cfg.route_speed_sigma_m_s**2 * (age**2 - max(age - self._dt, 0.0) ** 2)
-        s = d / n
         f.P[:2, :2] += grow * np.outer(s, s)
 
     # ================================================================== paper step
@@ -1856,6 +1855,12 @@ def _inflate(f: AimFilter, factor: float, *, max_pos_m: float = 30.0, max_vel_m_
         s = np.ones(f.n)
         s[:6][over] = np.sqrt(cap[over] / d[over])
         p *= np.outer(s, s)
+
+
+def _unit_or_none(d: np.ndarray) -> np.ndarray | None:
+    """``d`` scaled to unit length, or None when it has (nearly) none."""
+    n = math.hypot(*(float(v) for v in d))
+    return None if n < 1e-6 else d / n
 
 
 def _route_normal(route: np.ndarray, p: np.ndarray, seg: int = 0, *, span: int = 2
