@@ -22,7 +22,9 @@ input in hover/vertical); bearings of every LoS array (gated; a LoS array that k
 gated out inflates P); the level of each array by spherical spreading with a source-level
 state per array and path type (a range cue); NLoS bearings, thinned and de-weighted, only
 when no array is in LoS; ZUPT in hover/yaw (not while the sound says it accelerates),
-v_z = 0 in horizontal and v_xy = 0 in vertical flight; the acoustic speed |v_h| once the
+v_z = 0 in horizontal and v_xy = 0 in vertical flight; without any LoS DoA the height is
+held, except in a climb or descent, which then flies on the acoustic a_z alone (eq. 4, the
+paper's dynamics through NLoS); the acoustic speed |v_h| once the
 direction of travel is known and LoS was recent; the aids; the open-side constraint (a
 planar array cannot tell above from below its plane); a speed bound. With one array, each
 horizontal leg also runs a mirrored hypothesis (radial velocity reversed) until the
@@ -171,6 +173,13 @@ class TrackerConfig:
     zupt_sigma_m_s: float = 0.08
     zupt_max_accel_m_s2: float = 0.15      # no ZUPT while the acoustic a_z says the drone accelerates
     level_sigma_m_s: float = 0.15          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
+    # without a LoS DoA (behind a shelf) the height is held (v_z = 0), except in a climb or a
+    # descent: the vertical class flies on the acoustic a_z (eq. 4), and so does a v_z above
+    # nlos_vz_keep_m_s (a climb heard starting goes on until its braking is heard); only
+    # below nlos_climb_max_vh_m_s of horizontal speed (moving, a thrust excess is eq. 3's tilt)
+    nlos_climb: bool = True
+    nlos_vz_keep_m_s: float = 0.15
+    nlos_climb_max_vh_m_s: float = 0.5
     q_still: float = 0.05                  # white-acceleration densities, m^2/s^3
     q_horizontal: float = 2.0
     q_vertical: float = 0.6
@@ -571,13 +580,19 @@ class Tracker:
             # hover calibration: Table 1 hover, and once calibrated also no thrust excess (a
             # slow climb far away keeps its DoA still but needs ~1-2 % more thrust)
             vr = self._motion_cfg.vertical_ratio
-            if table1 == "hover" and stable is not None and (not self.calib.calibrated or abs(ratio - 1) < vr):
+            calib_ok = not self.calib.calibrated or abs(ratio - 1) < vr
+            if table1 == "hover" and stable is not None and calib_ok:
                 self.calib.add_hover(s)
             hint_ratio = ratio if self.calib.calibrated else None
             el_mov = self._elevation_moving(per)
             if el_mov:
                 self._el_moving_t = t_h
             self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per), el_mov)
+            if (self.mode != "paper" and self.classifier.raw == "hover" and calib_ok
+                    and all(u is None for st, ob, u, sm, nlos in per)):
+                # no DoA at all (behind a shelf): the classifier's reading of the window, or
+                # the hover before take-off never calibrated and the climb went unheard
+                self.calib.add_hover(s)
         motion = self._motion
 
         # ---- dynamics integrators (used by acquisition and paper mode)
@@ -1083,6 +1098,11 @@ class Tracker:
             q_h, q_v = cfg.q_still + cfg.q_horizontal, (cfg.q_vertical if self._level_climb() else cfg.q_still)
         else:
             q_h, q_v = cfg.q_still, cfg.q_vertical
+        if (cfg.nlos_climb and motion == "vertical"
+                and not any(u is not None and not nlos for st, ob, u, sm, nlos in per)):
+            # no bearing to follow: the acoustic a_z (eq. 4) is the climb, and the process
+            # noise is its error (a few 0.01 m/s^2), not an unknown climb's acceleration
+            q_v = cfg.q_still
         if heard and motion in self._az_input_classes:
             a_in = vertical_accel_m_s2(self._last_s, self.calib.s_hover_hz2, float(f.velocity[2]), self.drone)
         else:
@@ -1204,12 +1224,15 @@ class Tracker:
 
         # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
         # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
-        # filter then coasts at constant velocity, the height held)
+        # filter then coasts at constant velocity, the height held -- but a climb or descent
+        # the thrust says is under way flies on the acoustic a_z, ``nlos_climb``)
         # (a LoS-looking DoA that keeps being gated out -- a wall's image source -- is not one)
         any_los = any(u is not None and not nlos and st.rejects < cfg.inflate_after_rejects
                       for st, ob, u, sm, nlos in per)
         if heard and not any_los and not self._img_used:
-            f.zero_velocity((2,), cfg.level_sigma_m_s)
+            if not (cfg.nlos_climb and _speed_h(f) < cfg.nlos_climb_max_vh_m_s
+                    and (motion == "vertical" or abs(float(f.velocity[2])) > cfg.nlos_vz_keep_m_s)):
+                f.zero_velocity((2,), cfg.level_sigma_m_s)
             if self._route is None:
                 # no route to follow: a weak pull of v_xy to 0, so that a coasting track
                 # cannot run away at a stale velocity

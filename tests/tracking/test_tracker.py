@@ -103,6 +103,28 @@ def test_coasting_through_3s_nlos(square_nlos_gap):
     assert not any(e.los for _, e in gap[20:])
 
 
+def test_a_climb_behind_a_shelf_is_flown_on_the_acoustic_acceleration():
+    """No DoA at all (every path blocked), only the BPF: the take-off hover calibrates the
+    thrust, and the climb is eq. 4 integrated (the paper's point: dynamics through NLoS).
+    The height used to be held at the ground, 1.5 m off, with a sigma of 0.6 m."""
+    truth = build_truth((4.0, 4.0, 0.0), [Seg("hover", 2.0), Seg("vertical", 3.5, dz_m=1.5, ramp_s=1.0),
+                                          Seg("hover", 3.0)])
+    run = synthesize(truth, [placement("a1", (9.0, 0.8, 0.05))], np.random.default_rng(3))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=(4.0, 4.0, 0.0)),
+                  config=SYNTH_CFG)
+    rows = []
+    for obs in run.windows:
+        e = trk.update(obs[0].t_s, [dataclasses.replace(o, doa=None) for o in obs])
+        rows.append((e.t_s, e.position_m[2] - truth.at(e.t_s)[2], e.sigma_m[2], e.motion))
+    t, dz, sz = (np.array([r[k] for r in rows]) for k in range(3))
+    climb = (t > 2.0) & (t < 5.5)
+    assert np.abs(dz[climb]).mean() < 0.2          # measured 0.05 m
+    end = t > t[-1] - 1.0
+    assert np.abs(dz[end]).max() < 0.3             # measured 0.09 m (1.5 m before)
+    assert np.all(np.abs(dz[end]) < 3 * sz[end])
+    assert {r[3] for r in rows if r[0] > 3.0 and r[0] < 4.5} == {"vertical"}
+
+
 # ---------------------------------------------------------------- bad input
 def _obs(t, aid="a1", *, bpf=None, doa=None, flags=frozenset()):
     return Observation(t_s=t, array_id=aid, bpf=bpf, doa=doa, level_db=50.0, snr_db=10.0, flags=flags)
