@@ -22,9 +22,10 @@ input in hover/vertical); bearings of every LoS array (gated; a LoS array that k
 gated out inflates P); the level of each array by spherical spreading with a source-level
 state per array and path type (a range cue); NLoS bearings, thinned and de-weighted, only
 when no array is in LoS; ZUPT in hover/yaw (not while the sound says it accelerates),
-v_z = 0 in horizontal and v_xy = 0 in vertical flight; without any LoS DoA the height is
-held, except in a climb or descent, which then flies on the acoustic a_z alone (eq. 4, the
-paper's dynamics through NLoS); the acoustic speed |v_h| once the
+v_z = 0 in horizontal and v_xy = 0 in vertical flight (not on a level leg of a route: a leg
+flown along an array's line of sight moves its elevation alone, as a climb does); without
+any LoS DoA the height is held, except in a climb or descent, which then flies on the
+acoustic a_z alone (eq. 4, the paper's dynamics through NLoS); the acoustic speed |v_h| once the
 direction of travel is known and LoS was recent; the aids; the open-side constraint (a
 planar array cannot tell above from below its plane); a speed bound. With one array, each
 horizontal leg also runs a mirrored hypothesis (radial velocity reversed) until the
@@ -1258,10 +1259,13 @@ class Tracker:
                     # tracked, and with one, a leg on its line of sight, the others' weak
                     # azimuths, levels and the route do better: it held the track behind)
                     f.speed(self.speed.speed_m_s, cfg.speed_sigma_m_s + 0.25 * self.speed.speed_m_s)
-            elif motion == "vertical" and self._el_moving_t is not None and self._t_last - self._el_moving_t < 1.0:
+            elif (motion == "vertical" and self._el_moving_t is not None and self._t_last - self._el_moving_t < 1.0
+                  and not self._route_level()):
                 # v_xy = 0 only when a LoS DoA shows the climb's pattern (elevation alone
                 # moving): a thrust excess alone is also what a tilted, accelerating
-                # horizontal flight shows
+                # horizontal flight shows. Not on a level leg of the route: a leg flown along
+                # an array's line of sight shows that pattern too (warehouse renders: a 2 m/s
+                # leg read "vertical" for a second, stopped 2.5 m behind the drone)
                 f.zero_velocity((0, 1), cfg.level_sigma_m_s)
 
         # ---- height hold (level flight keeps its altitude)

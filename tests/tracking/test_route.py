@@ -12,6 +12,8 @@ Figures when the tolerances were set (seed below): mean 3-D error on the last le
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from aim_mav.records import Observation
@@ -180,3 +182,33 @@ def test_deaf_on_a_route_the_along_route_sigma_grows_with_the_time_deaf():
     grown = trk.cfg.route_speed_sigma_m_s * deaf_s            # 1.2 m along segment 1 (+x)
     assert 0.9 * grown < sd[0] < np.hypot(grown, sd0[0]) + 0.05, (sd0, sd)
     assert sd[1] < 0.35, sd
+
+
+def test_a_vertical_reading_on_a_level_route_leg_does_not_stop_the_track():
+    """A leg flown straight away from the array moves its elevation alone, the signature of a
+    climb, and the thrust may read one too (warehouse renders: a 2 m/s leg along one array's
+    line of sight, read "vertical" for a second, stopped 2.5 m behind the drone). On a level
+    leg of the route that reading is no reason for v_xy = 0. The reading is forced here for
+    3 s in the middle of the leg; with v_xy = 0 the track fell ~2 m behind (max ~3.8 m)."""
+    truth = build_truth((7.0, 1.0, 0.3), [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0),
+                                          Seg("hover", 1.5), Seg("horizontal", 8.0, move_m=(0.0, 10.0), ramp_s=1.2),
+                                          Seg("hover", 2.0)])
+    run = synthesize(truth, [placement("a1", (7.0, -1.0, 0.05))], np.random.default_rng(SEED))
+    route = ((7.0, 1.0, 0.3), (7.0, 1.0, 1.5), (7.0, 11.0, 1.5))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
+                  config=TrackerConfig(el_bias_table_deg=()))
+    forced = (8.0, 11.0)
+    now = {"t": 0.0}
+    classify, el_moving = trk.classifier.update, trk._elevation_moving
+    trk.classifier.update = lambda *a, **k: "vertical" if forced[0] < now["t"] < forced[1] else classify(*a, **k)
+    trk._elevation_moving = lambda per: True if forced[0] < now["t"] < forced[1] else el_moving(per)
+    err, motion = [], []
+    for obs in run.windows:
+        now["t"] = obs[0].t_s
+        e = trk.update(obs[0].t_s, obs)
+        if e is not None and forced[0] < e.t_s < forced[1] + 0.5:
+            err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
+            motion.append(e.motion)
+    assert np.mean([m == "vertical" for m in motion]) > 0.8
+    assert np.mean(err) < 0.6           # measured 0.2-0.4 m over seeds 0-2
+    assert max(err) < 1.2
