@@ -253,6 +253,7 @@ class TrackerConfig:
     hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
     inflate_after_rejects: int = 5         # consecutive gated-out LoS bearings -> inflate P ...
     inflate_factor: float = 4.0
+    inflate_max_sigma_m: float = 2.0       # ... not once a position sigma is this large (Tracker._widen)
     reinit_after_rejects: int = 40         # consecutive gated-out LoS windows -> re-acquire
     history_s: float = 3.2
     # measured elevation (deg) -> its median ceiling-reflection bias (deg), subtracted; () = off
@@ -1153,7 +1154,7 @@ class Tracker:
                             and st.n_accepted > 0):
                         # a LoS array keeps disagreeing: the filter is overconfident, not the
                         # array (an outlier does not last this long): widen P and listen again
-                        _inflate(f, cfg.inflate_factor)
+                        self._widen(f)
                 continue
             if count:
                 st.rejects = 0
@@ -1291,6 +1292,14 @@ class Tracker:
             f.ekf.x[3:5, 0] *= cfg.max_speed_m_s / vh
         return used_los, nis_sum
 
+    def _widen(self, f: AimFilter) -> None:
+        """Widen P by ``inflate_factor`` for a measurement that keeps disagreeing, unless a
+        position sigma is ``inflate_max_sigma_m`` already: such a filter is not overconfident,
+        and what it still rejects is a wall's image. (Each inflation had grown the sigma
+        along a route 4x, to the 30 m cap, while the route held the cross-route one.)"""
+        if float(np.diag(f.P)[:3].max()) < self.cfg.inflate_max_sigma_m**2:
+            _inflate(f, self.cfg.inflate_factor)
+
     def _level_disagrees(self) -> bool:
         """The running level innovation is beyond ``hold_release_level_db`` (0: never)."""
         return 0 < self.cfg.hold_release_level_db < abs(self._lev_res)
@@ -1345,7 +1354,7 @@ class Tracker:
             # widen P so the elevation can pull it back
             st.el_off_run += 1 if count_run else 0
             if count_run and st.el_off_run % self.cfg.el_off_inflate == 0:
-                _inflate(f, self.cfg.inflate_factor)
+                self._widen(f)
                 # ... and the held height may be what is wrong (a climb flown as a level leg)
                 self._z_hold = None
                 self._hold_quiet = 0

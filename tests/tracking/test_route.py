@@ -212,3 +212,30 @@ def test_a_vertical_reading_on_a_level_route_leg_does_not_stop_the_track():
     assert np.mean([m == "vertical" for m in motion]) > 0.8
     assert np.mean(err) < 0.6           # measured 0.2-0.4 m over seeds 0-2
     assert max(err) < 1.2
+
+
+def test_a_wall_image_does_not_inflate_the_filter_without_bound():
+    """A sharp, LoS-looking DoA 50 deg off for 4 s (a wall's image): every bearing is gated
+    out, and every 5 rejections widened P 4x, until the sigma along the route reached the
+    30 m cap while the route held the cross-route one; when the direct path came back the
+    track locked 20 m off. A filter already that unsure is not overconfident: no further
+    widening past ``inflate_max_sigma_m`` (measured: 13 m and 4.2 m; 31 m and 19.8 m before)."""
+    truth = build_truth((7.0, 1.0, 0.3), [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0),
+                                          Seg("hover", 1.5), Seg("horizontal", 10.0, move_m=(8.0, 8.0), ramp_s=1.2),
+                                          Seg("hover", 2.0)])
+    run = synthesize(truth, [placement("a1", (7.0, -1.0, 0.05))], np.random.default_rng(0))
+    route = ((7.0, 1.0, 0.3), (7.0, 1.0, 1.5), (15.0, 9.0, 1.5))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
+                  config=TrackerConfig(el_bias_table_deg=()))
+    sigma, err = [], []
+    for obs in run.windows:
+        t = obs[0].t_s
+        if 8.0 < t < 12.0:
+            obs = [dataclasses.replace(o, doa=dataclasses.replace(o.doa, azimuth_rad=o.doa.azimuth_rad + np.radians(50.0)))
+                   for o in obs]
+        e = trk.update(t, obs)
+        if e is not None and 8.0 < e.t_s < 13.0:
+            sigma.append(max(e.sigma_m))
+            err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
+    assert max(sigma) < 20.0
+    assert max(err) < 6.0
