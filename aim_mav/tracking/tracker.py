@@ -1562,8 +1562,9 @@ class Tracker:
         if self._z_hold is not None:
             f.altitude(self._z_hold, cfg.height_hold_sigma_m)
 
-    def _segment_normal(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:func:`_route_normal` of the current segment alone, its normals cached."""
+    def _segment_normal(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """:func:`_route_normal` of the current segment alone, its normals cached; and whether
+        ``p`` lies beyond either end of the segment (the foot is then that end)."""
         seg = self._route_seg
         cached = self._route_normals.get(seg)
         if cached is None:
@@ -1572,8 +1573,8 @@ class Tracker:
             cached = self._route_normals[seg] = (n1, n2, ab, max(float(ab @ ab), 1e-12))
         n1, n2, ab, ab2 = cached
         a = self._route[seg]
-        s = min(max(float((p - a) @ ab) / ab2, 0.0), 1.0)
-        return n1, n2, a + s * ab
+        s = float((p - a) @ ab) / ab2
+        return n1, n2, a + min(max(s, 0.0), 1.0) * ab, not 0.0 <= s <= 1.0
 
     def _route_segment_from_bearings(self, per, f_pos: np.ndarray) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).
@@ -1635,8 +1636,10 @@ class Tracker:
             n_b += 1
             scores += sc
         if n_b == 0:
-            if along >= L and seg + 1 < route.shape[0] - 1:
-                self._enter_segment(seg + 1)       # deaf: dead-reckoned past the end
+            if along >= L - 0.1 and seg + 1 < route.shape[0] - 1:
+                # deaf: dead-reckoned to the end (the route holds the track there, it no
+                # longer passes it)
+                self._enter_segment(seg + 1)
             return
         k_best = seg + int(np.argmin(scores))
         if k_best == seg and along >= L - 0.5 and self._route_turns_back(seg):
@@ -1769,10 +1772,18 @@ class Tracker:
                     h = np.zeros((2, f.n))
                     h[0, 3], h[1, 4] = 1.0, 1.0
                     f.update_linear(self._leg_speed * d[:2] / n, h, np.eye(2) * cfg.route_speed_sigma_m_s**2)
-            n1, n2, foot = self._segment_normal(f.position)
-            h = np.zeros((2, f.n))
-            h[0, :3], h[1, :3] = n1, n2
-            f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
+            n1, n2, foot, beyond = self._segment_normal(f.position)
+            if beyond:
+                # before the segment's start or past its end: the route's nearest point is
+                # that end, along the segment too (a corner's biased azimuths had pulled the
+                # track up to 2 m along the next leg's line, backwards, while the drone paused)
+                h = np.zeros((3, f.n))
+                h[:, :3] = np.eye(3)
+                f.update_linear(foot, h, np.eye(3) * cfg.route_sigma_m**2)
+            else:
+                h = np.zeros((2, f.n))
+                h[0, :3], h[1, :3] = n1, n2
+                f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
 
     def _widen_progress(self, f: AimFilter) -> None:
         """Deaf on a route, the progress along it is dead-reckoned from the last leg's speed

@@ -239,3 +239,32 @@ def test_a_wall_image_does_not_inflate_the_filter_without_bound():
             err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
     assert max(sigma) < 20.0
     assert max(err) < 6.0
+
+
+def test_a_bearing_beside_a_corner_does_not_pull_the_track_off_the_route():
+    """At a corner the route's constraint was only across the segment: a DoA pointing at an
+    edge beside the corner (here 1.5 m before it, on the next leg's line) pulled the track
+    along that line, backwards, while the drone paused (warehouse renders: up to 2 m). Past
+    either end of its segment the track is now pulled to that end, along the segment too:
+    error 0.50 m during the pause (1.2 m before)."""
+    truth = build_truth((7.0, 1.0, 0.3), [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0),
+                                          Seg("hover", 1.5), Seg("horizontal", 6.0, move_m=(6.0, 0.0), ramp_s=1.2),
+                                          Seg("hover", 3.0), Seg("horizontal", 6.0, move_m=(0.0, 7.0), ramp_s=1.2),
+                                          Seg("hover", 2.0)])
+    arr = placement("a1", (9.6, -8.4, 0.05))      # its ray to the corner runs 20 deg off the next leg
+    run = synthesize(truth, [arr], np.random.default_rng(SEED))
+    route = ((7.0, 1.0, 0.3), (7.0, 1.0, 1.5), (13.0, 1.0, 1.5), (13.0, 8.0, 1.5))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
+                  config=TrackerConfig(el_bias_table_deg=()))
+    d = np.array([13.0, -0.5, 1.5]) - np.array(arr.position_m)
+    az, el = float(np.arctan2(d[1], d[0])), float(np.arctan2(d[2], np.hypot(d[0], d[1])))
+    err = []
+    for obs in run.windows:
+        t = obs[0].t_s
+        if 12.0 < t < 15.0:       # the pause at the corner (12-15 s)
+            obs = [dataclasses.replace(o, doa=dataclasses.replace(o.doa, azimuth_rad=az, elevation_rad=el)) for o in obs]
+        e = trk.update(t, obs)
+        if e is not None and 12.5 < e.t_s < 15.0:
+            err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
+    assert np.mean(err) < 0.75
+    assert max(err) < 0.9
