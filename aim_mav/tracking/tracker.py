@@ -1232,12 +1232,12 @@ class Tracker:
         any_los = any(u is not None and not nlos and st.rejects < cfg.inflate_after_rejects
                       for st, ob, u, sm, nlos in per)
         if heard and not any_los and not self._img_used:
-            if not (cfg.nlos_climb and _speed_h(f) < cfg.nlos_climb_max_vh_m_s
+            if not (cfg.nlos_climb and _speed_h(f) < cfg.nlos_climb_max_vh_m_s and not self._route_level()
                     and (motion == "vertical" or abs(float(f.velocity[2])) > cfg.nlos_vz_keep_m_s)):
                 f.zero_velocity((2,), cfg.level_sigma_m_s)
-            if self._route is None:
-                # no route to follow: a weak pull of v_xy to 0, so that a coasting track
-                # cannot run away at a stale velocity
+            if self._route is None or self._leg_speed <= 0.2:
+                # no route to follow (or no leg speed to follow it at yet): a weak pull of v_xy
+                # to 0, so that a coasting track cannot run away at a stale velocity
                 f.zero_velocity((0, 1), cfg.coast_damp_sigma_m_s)
         elif heard:
             still_raw = self.classifier.raw in ("hover", "yaw")

@@ -268,3 +268,22 @@ def test_a_bearing_beside_a_corner_does_not_pull_the_track_off_the_route():
             err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
     assert np.mean(err) < 0.75
     assert max(err) < 0.9
+
+
+def test_behind_a_shelf_before_any_leg_was_heard_the_track_does_not_run_off():
+    """Behind a shelf from the start (erratic NLoS DoAs only): after the take-off the route
+    has no leg speed to dead-reckon at yet, and nothing held v_xy, so the wandering NLoS
+    azimuths ran the hovering track off at up to 2.3 m/s. Until a leg speed is known the
+    weak v_xy = 0 of a flight without a route applies (measured: at most 1.3 m/s)."""
+    truth = build_truth((4.0, 4.0, 0.0), [Seg("hover", 2.0), Seg("vertical", 3.5, dz_m=1.5, ramp_s=1.0),
+                                          Seg("hover", 8.0)])
+    run = synthesize(truth, [placement("a1", (9.0, 0.8, 0.05))], np.random.default_rng(1), nlos={"a1": [(0.0, 100.0)]})
+    route = ((4.0, 4.0, 0.0), (4.0, 4.0, 1.5), (14.0, 4.0, 1.5))
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
+                  config=TrackerConfig(el_bias_table_deg=()))
+    speed = []
+    for obs in run.windows:
+        e = trk.update(obs[0].t_s, obs)
+        if e.t_s > 6.0:
+            speed.append(float(np.hypot(*e.velocity_m_s[:2])))
+    assert max(speed) < 2.0
