@@ -456,6 +456,7 @@ class Tracker:
         self._deaf_t0: float | None = None  # deaf on the route since (None: not deaf)
         self._dt = 0.05                     # the last window step (s)
         self._seg_left = False            # ... and the drone was heard flying along it since
+        self._at_end_t: float | None = None  # the track reached the current segment's end then
         self._still_since: float | None = None
         self._still_at = np.zeros(3)
         self._dwells: list[float] = []    # observed pauses at route waypoints (s)
@@ -1658,9 +1659,13 @@ class Tracker:
             self._enter_segment(k_best)
 
     def _enter_segment(self, k: int) -> None:
-        """Route segment ``k`` becomes the current one (its start time now, no candidate)."""
+        """Route segment ``k`` becomes the current one, no candidate; its start time is now, or
+        when the track reached the waypoint if that was earlier (a pause at a corner begins on
+        arrival, and a segment recognised late must not hold the track there for a whole pause
+        more)."""
         self._route_seg = k
-        self._seg_t = self._t_last
+        self._seg_t = self._t_last if self._at_end_t is None else min(self._t_last, self._at_end_t)
+        self._at_end_t = None
         self._seg_left = False
         self._route_cand, self._route_cand_n = -1, 0
 
@@ -1746,6 +1751,8 @@ class Tracker:
         if self._route is not None:
             deaf = not any(u is not None or (sm is not None and nlos) for st, ob, u, sm, nlos in per)
             if count:
+                if self._at_end_t is None and _norm3(f.position - self._route[self._route_seg + 1]) < 0.5:
+                    self._at_end_t = self._t_last      # arrived at the waypoint (within 0.5 m)
                 self._route_segment_from_bearings(per, f.position)
                 if not deaf:
                     self._route_dwell_watch(f)
