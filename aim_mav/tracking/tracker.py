@@ -55,8 +55,8 @@ observations in five ways the default mode now handles, each measured on tuning 
   the ceiling, or none at all): an elevation far off the filter's, or above
   ``max_height_m``, gives an azimuth-only update and, when persistent, makes the array NLoS
   (:meth:`Tracker.los_by_array`); with a route aid, the segment is chosen from the bearings
-  and the progress along it (not from the short-biased estimate), and deaf stretches coast
-  along the segment at the last leg's speed;
+  and the progress along it (not from the short-biased estimate), the track is held between
+  the segment's ends, and deaf stretches coast along the segment at the last leg's speed;
 * behind an obstacle a floor array often hears the drone only via the ceiling (same
   azimuth, elevation of the image at 2 z_c - z): the ceiling height is learned online
   (median of samples while the position is known, then a filter state) and such DoAs become
