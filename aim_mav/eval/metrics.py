@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import chi2
 
 from aim_mav.formats import Truth
 from aim_mav.records import MOTIONS
@@ -18,7 +19,7 @@ from aim_mav.records import MOTIONS
 __all__ = ["ErrorStats", "position_errors_m", "estimate_errors_m", "error_stats", "motion_accuracy", "detection_scores",
            "ellipsoid_coverage"]
 
-CHI2_3DOF_95 = 7.814727903251178   # chi-square quantile, 3 degrees of freedom, 0.95
+CHI2_3DOF_95 = float(chi2.ppf(0.95, 3))   # chi-square quantile, 3 degrees of freedom, 0.95 (7.81)
 
 
 @dataclass(frozen=True)

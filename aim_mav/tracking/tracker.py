@@ -175,9 +175,7 @@ class TrackerConfig:
     zupt_max_accel_m_s2: float = 0.15      # no ZUPT while the acoustic a_z says the drone accelerates
     level_sigma_m_s: float = 0.15          # v_z = 0 in horizontal flight, v_xy = 0 in vertical flight
     # without a LoS DoA (behind a shelf) the height is held (v_z = 0), except in a climb or a
-    # descent: the vertical class flies on the acoustic a_z (eq. 4), and so does a v_z above
-    # nlos_vz_keep_m_s (a climb heard starting goes on until its braking is heard); only
-    # below nlos_climb_max_vh_m_s of horizontal speed (moving, a thrust excess is eq. 3's tilt)
+    # descent, flown on the acoustic a_z (eq. 4): see Tracker._nlos_climbing
     nlos_climb: bool = True
     nlos_vz_keep_m_s: float = 0.15
     nlos_climb_max_vh_m_s: float = 0.5
@@ -447,7 +445,8 @@ class Tracker:
                            np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(self._route, axis=0), axis=1))])
         self._route_heading: list[np.ndarray | None] = [] if self._route is None else [
             _unit_or_none((b - a)[:2]) for a, b in zip(self._route[:-1], self._route[1:])]
-        self._route_rr = np.eye(2) * config.route_sigma_m**2
+        self._route_rr = np.eye(2) * config.route_sigma_m**2     # across a segment (two normals)
+        self._route_rr3 = np.eye(3) * config.route_sigma_m**2    # at a segment's end (all three axes)
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
         self._leg_speeds = _RunningMedian(400)
@@ -1233,8 +1232,7 @@ class Tracker:
         any_los = any(u is not None and not nlos and st.rejects < cfg.inflate_after_rejects
                       for st, ob, u, sm, nlos in per)
         if heard and not any_los and not self._img_used:
-            if not (cfg.nlos_climb and _speed_h(f) < cfg.nlos_climb_max_vh_m_s and not self._route_level()
-                    and (motion == "vertical" or abs(float(f.velocity[2])) > cfg.nlos_vz_keep_m_s)):
+            if not self._nlos_climbing(f, motion):
                 f.zero_velocity((2,), cfg.level_sigma_m_s)
             if self._route is None or self._leg_speed <= 0.2:
                 # no route to follow (or no leg speed to follow it at yet): a weak pull of v_xy
@@ -1292,6 +1290,16 @@ class Tracker:
         if vh > cfg.max_speed_m_s:
             f.ekf.x[3:5, 0] *= cfg.max_speed_m_s / vh
         return used_los, nis_sum
+
+    def _nlos_climbing(self, f: AimFilter, motion: Motion) -> bool:
+        """Without a LoS DoA, is this a climb or descent to fly on the acoustic a_z rather than
+        hold the height? The vertical class, or a v_z above ``nlos_vz_keep_m_s`` (a climb heard
+        starting goes on until its braking is heard); not while moving faster than
+        ``nlos_climb_max_vh_m_s`` (a thrust excess is then eq. 3's tilt), nor on a level leg
+        of the route."""
+        cfg = self.cfg
+        return (cfg.nlos_climb and _speed_h(f) < cfg.nlos_climb_max_vh_m_s and not self._route_level()
+                and (motion == "vertical" or abs(float(f.velocity[2])) > cfg.nlos_vz_keep_m_s))
 
     def _widen(self, f: AimFilter) -> None:
         """Widen P by ``inflate_factor`` for a measurement that keeps disagreeing, unless a
@@ -1786,7 +1794,7 @@ class Tracker:
                 # track up to 2 m along the next leg's line, backwards, while the drone paused)
                 h = np.zeros((3, f.n))
                 h[:, :3] = np.eye(3)
-                f.update_linear(foot, h, np.eye(3) * cfg.route_sigma_m**2)
+                f.update_linear(foot, h, self._route_rr3)
             else:
                 h = np.zeros((2, f.n))
                 h[0, :3], h[1, :3] = n1, n2

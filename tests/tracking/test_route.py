@@ -40,6 +40,19 @@ def test_an_out_and_back_leg_advances_the_route_at_its_turning_point():
 
 
 MIRROR_ROUTE = (START, (2.0, 2.0, 1.5), (10.0, 2.0, 1.5), (10.0, 9.0, 1.5))
+# the take-off pad of the later tests, and the climb from it to 1.5 m
+PAD = (7.0, 1.0, 0.3)
+CLIMB = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 1.5)]
+
+
+def _route_tracker(run, route, **config) -> Tracker:
+    """The default tracker on ``run`` with the take-off aid at the route's first point."""
+    return Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
+                   config=TrackerConfig(el_bias_table_deg=(), **config))
+
+
+def _error_m(e, truth) -> float:
+    return float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s)))
 
 
 def _midway_on_the_first_level_leg(**config) -> Tracker:
@@ -47,8 +60,7 @@ def _midway_on_the_first_level_leg(**config) -> Tracker:
     segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
             Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
     run = synthesize(build_truth(START, segs), [placement("a1", (6.0, -4.0, 0.05))], np.random.default_rng(SEED))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=START, route_m=MIRROR_ROUTE),
-                  config=TrackerConfig(el_bias_table_deg=(), **config))
+    trk = _route_tracker(run, MIRROR_ROUTE, **config)
     for obs in run.windows:
         if obs[0].t_s > 9.0:
             break
@@ -190,13 +202,11 @@ def test_a_vertical_reading_on_a_level_route_leg_does_not_stop_the_track():
     line of sight, read "vertical" for a second, stopped 2.5 m behind the drone). On a level
     leg of the route that reading is no reason for v_xy = 0. The reading is forced here for
     3 s in the middle of the leg; with v_xy = 0 the track fell ~2 m behind (max ~3.8 m)."""
-    truth = build_truth((7.0, 1.0, 0.3), [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0),
-                                          Seg("hover", 1.5), Seg("horizontal", 8.0, move_m=(0.0, 10.0), ramp_s=1.2),
-                                          Seg("hover", 2.0)])
+    truth = build_truth(PAD, CLIMB + [Seg("horizontal", 8.0, move_m=(0.0, 10.0), ramp_s=1.2),
+                                      Seg("hover", 2.0)])
     run = synthesize(truth, [placement("a1", (7.0, -1.0, 0.05))], np.random.default_rng(SEED))
-    route = ((7.0, 1.0, 0.3), (7.0, 1.0, 1.5), (7.0, 11.0, 1.5))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
-                  config=TrackerConfig(el_bias_table_deg=()))
+    route = (PAD, (7.0, 1.0, 1.5), (7.0, 11.0, 1.5))
+    trk = _route_tracker(run, route)
     forced = (8.0, 11.0)
     now = {"t": 0.0}
     classify, el_moving = trk.classifier.update, trk._elevation_moving
@@ -207,7 +217,7 @@ def test_a_vertical_reading_on_a_level_route_leg_does_not_stop_the_track():
         now["t"] = obs[0].t_s
         e = trk.update(obs[0].t_s, obs)
         if e is not None and forced[0] < e.t_s < forced[1] + 0.5:
-            err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
+            err.append(_error_m(e, truth))
             motion.append(e.motion)
     assert np.mean([m == "vertical" for m in motion]) > 0.8
     assert np.mean(err) < 0.6           # measured 0.2-0.4 m over seeds 0-2
@@ -220,13 +230,11 @@ def test_a_wall_image_does_not_inflate_the_filter_without_bound():
     30 m cap while the route held the cross-route one; when the direct path came back the
     track locked 20 m off. A filter already that unsure is not overconfident: no further
     widening past ``inflate_max_sigma_m`` (measured: 13 m and 4.2 m; 31 m and 19.8 m before)."""
-    truth = build_truth((7.0, 1.0, 0.3), [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0),
-                                          Seg("hover", 1.5), Seg("horizontal", 10.0, move_m=(8.0, 8.0), ramp_s=1.2),
-                                          Seg("hover", 2.0)])
+    truth = build_truth(PAD, CLIMB + [Seg("horizontal", 10.0, move_m=(8.0, 8.0), ramp_s=1.2),
+                                      Seg("hover", 2.0)])
     run = synthesize(truth, [placement("a1", (7.0, -1.0, 0.05))], np.random.default_rng(0))
-    route = ((7.0, 1.0, 0.3), (7.0, 1.0, 1.5), (15.0, 9.0, 1.5))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
-                  config=TrackerConfig(el_bias_table_deg=()))
+    route = (PAD, (7.0, 1.0, 1.5), (15.0, 9.0, 1.5))
+    trk = _route_tracker(run, route)
     sigma, err = [], []
     for obs in run.windows:
         t = obs[0].t_s
@@ -236,7 +244,7 @@ def test_a_wall_image_does_not_inflate_the_filter_without_bound():
         e = trk.update(t, obs)
         if e is not None and 8.0 < e.t_s < 13.0:
             sigma.append(max(e.sigma_m))
-            err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
+            err.append(_error_m(e, truth))
     assert max(sigma) < 20.0
     assert max(err) < 6.0
 
@@ -247,15 +255,12 @@ def test_a_bearing_beside_a_corner_does_not_pull_the_track_off_the_route():
     along that line, backwards, while the drone paused (warehouse renders: up to 2 m). Past
     either end of its segment the track is now pulled to that end, along the segment too:
     error 0.50 m during the pause (1.2 m before)."""
-    truth = build_truth((7.0, 1.0, 0.3), [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0),
-                                          Seg("hover", 1.5), Seg("horizontal", 6.0, move_m=(6.0, 0.0), ramp_s=1.2),
-                                          Seg("hover", 3.0), Seg("horizontal", 6.0, move_m=(0.0, 7.0), ramp_s=1.2),
-                                          Seg("hover", 2.0)])
+    truth = build_truth(PAD, CLIMB + [Seg("horizontal", 6.0, move_m=(6.0, 0.0), ramp_s=1.2), Seg("hover", 3.0),
+                                      Seg("horizontal", 6.0, move_m=(0.0, 7.0), ramp_s=1.2), Seg("hover", 2.0)])
     arr = placement("a1", (9.6, -8.4, 0.05))      # its ray to the corner runs 20 deg off the next leg
     run = synthesize(truth, [arr], np.random.default_rng(SEED))
-    route = ((7.0, 1.0, 0.3), (7.0, 1.0, 1.5), (13.0, 1.0, 1.5), (13.0, 8.0, 1.5))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
-                  config=TrackerConfig(el_bias_table_deg=()))
+    route = (PAD, (7.0, 1.0, 1.5), (13.0, 1.0, 1.5), (13.0, 8.0, 1.5))
+    trk = _route_tracker(run, route)
     d = np.array([13.0, -0.5, 1.5]) - np.array(arr.position_m)
     az, el = float(np.arctan2(d[1], d[0])), float(np.arctan2(d[2], np.hypot(d[0], d[1])))
     err = []
@@ -265,7 +270,7 @@ def test_a_bearing_beside_a_corner_does_not_pull_the_track_off_the_route():
             obs = [dataclasses.replace(o, doa=dataclasses.replace(o.doa, azimuth_rad=az, elevation_rad=el)) for o in obs]
         e = trk.update(t, obs)
         if e is not None and 12.5 < e.t_s < 15.0:
-            err.append(float(np.linalg.norm(np.array(e.position_m) - truth.at(e.t_s))))
+            err.append(_error_m(e, truth))
     assert np.mean(err) < 0.75
     assert max(err) < 0.9
 
@@ -279,8 +284,7 @@ def test_behind_a_shelf_before_any_leg_was_heard_the_track_does_not_run_off():
                                           Seg("hover", 8.0)])
     run = synthesize(truth, [placement("a1", (9.0, 0.8, 0.05))], np.random.default_rng(1), nlos={"a1": [(0.0, 100.0)]})
     route = ((4.0, 4.0, 0.0), (4.0, 4.0, 1.5), (14.0, 4.0, 1.5))
-    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=route[0], route_m=route),
-                  config=TrackerConfig(el_bias_table_deg=()))
+    trk = _route_tracker(run, route)
     speed = []
     for obs in run.windows:
         e = trk.update(obs[0].t_s, obs)
