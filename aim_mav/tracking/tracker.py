@@ -56,12 +56,13 @@ observations in five ways the default mode now handles, each measured on tuning 
   ``max_height_m``, gives an azimuth-only update and, when persistent, makes the array NLoS
   (:meth:`Tracker.los_by_array`); with a route aid, the segment is chosen from the bearings
   and the progress along it (not from the short-biased estimate), the track is held between
-  the segment's ends, and deaf stretches coast along the segment at the last leg's speed;
+  the segment's ends, and deaf stretches coast along the segment at the legs' cruise speed,
+  braking into a waypoint where the route turns (:meth:`Tracker._route_dr_speed`);
 * behind an obstacle a floor array often hears the drone only via the ceiling (same
   azimuth, elevation of the image at 2 z_c - z): the ceiling height is learned online
   (median of samples while the position is known, then a filter state) and such DoAs become
   full bearings on the image point (:meth:`Tracker._ceiling_update`, gated, no quality
-  floor); a route is then followed through deaf stretches at the median speed of the legs
+  floor); a route is then followed through deaf stretches at the cruise speed of the legs
   flown with a direction measured, pausing at waypoints as long as at the heard ones;
 * deeper behind an obstacle every DoA falls below the quality floor, but the median azimuth
   of a second of them still points at the drone (the path over the obstacle's top keeps the
@@ -191,7 +192,8 @@ class TrackerConfig:
     route_sigma_m: float = 0.3
     route_el_deweight: float = 3.0         # route segment choice: elevation counts 1/3 of azimuth
     route_hold_windows: int = 3
-    route_speed_sigma_m_s: float = 0.3     # deaf on a route: velocity along the segment at the last leg's speed
+    route_speed_sigma_m_s: float = 0.3     # deaf on a route: velocity along the segment at the legs' cruise speed
+    route_brake_m_s2: float = 1.0          # ... braking into a waypoint where the route turns (Tracker._route_dr_speed)
     route_max_miss_rad: float = 0.15       # a bearing this far from both candidate segments does not vote
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
@@ -450,6 +452,13 @@ class Tracker:
         self._el_moving_t: float | None = None
         self._leg_speed = 0.0
         self._leg_speeds = _RunningMedian(400)
+        self._cruise_speed = 0.0             # ... of those in the middle half of a route segment
+        self._cruise_speeds = _RunningMedian(400)
+        # does the drone brake into the end of each route segment? (the route turns there by
+        # more than 30 deg, or ends: a drone flying a mission stops at such a waypoint)
+        self._route_brakes: list[bool] = [] if self._route is None else [
+            k == len(self._route) - 2 or _turn_cos(self._route[k:k + 3]) < math.cos(math.radians(30.0))
+            for k in range(len(self._route) - 1)]
         self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
         self._seg_t = -math.inf           # when the route segment last advanced
         self._deaf_t0: float | None = None  # deaf on the route since (None: not deaf)
@@ -1223,6 +1232,8 @@ class Tracker:
             vh = _speed_h(f)
             if vh > 0.3:
                 self._leg_speed = float(self._leg_speeds.add(vh))
+                if self._mid_segment(f.position):
+                    self._cruise_speed = float(self._cruise_speeds.add(vh))
 
         # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
         # a DoA jumping between reflected paths, and a wrong ZUPT stops a moving track; the
@@ -1779,14 +1790,15 @@ class Tracker:
                 f.zero_velocity((0, 1), cfg.route_speed_sigma_m_s)
             elif deaf and self._leg_speed > 0.2:
                 # no DoA at all (deep NLoS): the drone follows its route; keep it moving along
-                # the current segment at the speed of the last LoS leg
+                # the current segment at the legs' cruise speed
                 a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
                 d = b - a
                 n = float(np.linalg.norm(d))
                 if n > 1e-6 and abs(d[2]) < 0.5 * n:
                     h = np.zeros((2, f.n))
                     h[0, 3], h[1, 4] = 1.0, 1.0
-                    f.update_linear(self._leg_speed * d[:2] / n, h, np.eye(2) * cfg.route_speed_sigma_m_s**2)
+                    f.update_linear(self._route_dr_speed(f.position) * d[:2] / n, h,
+                                    np.eye(2) * cfg.route_speed_sigma_m_s**2)
             n1, n2, foot, beyond = self._segment_normal(f.position)
             if beyond:
                 # before the segment's start or past its end: the route's nearest point is
@@ -1800,8 +1812,38 @@ class Tracker:
                 h[0, :3], h[1, :3] = n1, n2
                 f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
 
+    def _mid_segment(self, p: np.ndarray) -> bool:
+        """Is ``p`` (projected onto the current route segment) in the segment's middle half?"""
+        if self._route is None:
+            return False
+        a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
+        d = b - a
+        frac = float((p - a) @ d) / max(float(d @ d), 1e-12)
+        return 0.25 < frac < 0.75
+
+    def _route_dr_speed(self, p: np.ndarray) -> float:
+        """Deaf on a route, the speed dead-reckoned along the current segment from ``p``.
+
+        The legs' cruise speed: the median horizontal speed over the middle halves of the
+        segments flown with a direction measured (the median over whole legs, ``_leg_speed``,
+        until there is one). The whole-leg median counts the acceleration from each waypoint
+        and the braking into the next: on the warehouse renders, 2 m/s legs with 4 s ramps,
+        it read 1.7 m/s and the track lagged ~1 m along the deaf aisle of region B. Into a
+        waypoint where the route turns, the drone brakes: the speed is at most
+        ``sqrt(2 a d)`` (a = ``route_brake_m_s2``, d the distance to go along the segment),
+        but at least 0.3 m/s, so the track still reaches the waypoint.
+        """
+        v = self._cruise_speed or self._leg_speed
+        k = self._route_seg
+        if self._route_brakes[k]:
+            a, b = self._route[k], self._route[k + 1]
+            d = (b - a)[:2]
+            togo = max(float((b[:2] - p[:2]) @ d) / max(float(np.linalg.norm(d)), 1e-9), 0.0)
+            v = min(v, max(math.sqrt(2.0 * self.cfg.route_brake_m_s2 * togo), 0.3))
+        return v
+
     def _widen_progress(self, f: AimFilter) -> None:
-        """Deaf on a route, the progress along it is dead-reckoned from the last leg's speed
+        """Deaf on a route, the progress along it is dead-reckoned from the legs' cruise speed
         and the pauses learnt. Its error is that speed's error (``route_speed_sigma_m_s``)
         held all along, and a pause that ends early or late: the along-route sigma grows as
         ``route_speed_sigma_m_s`` times the time deaf. The speed pseudo-measurements, one a
@@ -1892,6 +1934,12 @@ def _interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:
         return fp[j]
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
     return slope * (x - xp[j]) + fp[j]
+
+
+def _turn_cos(pts: np.ndarray) -> float:
+    """Cosine of the turn at the middle of three route points (1: straight on)."""
+    u, w = pts[1] - pts[0], pts[2] - pts[1]
+    return float(u @ w) / max(_norm3(u) * _norm3(w), 1e-12)
 
 
 def _speed_h(f: AimFilter) -> float:

@@ -174,7 +174,7 @@ def test_a_weak_azimuth_far_ahead_on_the_next_segment_does_not_snap_the_track():
 
 
 def test_deaf_on_a_route_the_along_route_sigma_grows_with_the_time_deaf():
-    """Deaf on a route, the progress is dead-reckoned at the last leg's speed, pinned every
+    """Deaf on a route, the progress is dead-reckoned at the legs' speed, pinned every
     window by a pseudo-measurement of sigma ``route_speed_sigma_m_s``. Its error is that
     speed's error held all along, so the along-route sigma grows as that sigma times the
     time deaf. Without this it stayed at 0.1-0.6 m while the track ran up to 10 m ahead in
@@ -194,6 +194,35 @@ def test_deaf_on_a_route_the_along_route_sigma_grows_with_the_time_deaf():
     grown = trk.cfg.route_speed_sigma_m_s * deaf_s            # 1.2 m along segment 1 (+x)
     assert 0.9 * grown < sd[0] < np.hypot(grown, sd0[0]) + 0.05, (sd0, sd)
     assert sd[1] < 0.35, sd
+
+
+def test_deaf_on_a_route_the_track_flies_at_the_legs_cruise_speed_and_brakes_into_corners():
+    """Deaf on a route, the progress is dead-reckoned at the legs' cruise speed, learnt over
+    the middle half of the legs heard, and braking into a waypoint where the route turns.
+    The median over whole legs counts the ramps: on the warehouse renders (2 m/s legs, 4 s
+    ramps) it read 1.7 m/s, and the track lagged ~1 m along the deaf aisle of region B.
+    Region B, nine warehouse renders: mean 0.479 -> 0.432 m; every 3- and 4-array
+    warehouse render improved. (One array's acoustic speed pseudo-measurement is off here:
+    on this synthetic leg it reads 0.2 m/s and holds the filter's speed down.)
+
+    Figures when the tolerances were set (seed below): cruise 1.58 m/s (truth 1.60),
+    whole-leg median 1.35 m/s; seeds 1 and 2: 1.52 / 1.53 and 1.34 / 1.14 m/s."""
+    cruise = 8.0 / (9.0 - 4.0)                       # the synthetic leg's trapezoid, 4 s ramps
+    truth = build_truth(START, CLIMB + [Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=4.0), Seg("hover", 2.0)])
+    run = synthesize(truth, [placement("a1", (6.0, -4.0, 0.05))], np.random.default_rng(SEED))
+    trk = _route_tracker(run, MIRROR_ROUTE, speed_max_site_arrays=0)
+    for obs in run.windows:
+        trk.update(obs[0].t_s, obs)
+    assert abs(trk._cruise_speed - cruise) < 0.1 * cruise, trk._cruise_speed
+    assert trk._leg_speed < 0.9 * cruise, trk._leg_speed
+    trk._route_seg = 1                               # (2, 2) -> (10, 2), a right-angle turn at its end
+    assert trk._route_dr_speed(np.array([6.0, 2.0, 1.5])) == trk._cruise_speed
+    braking = np.sqrt(2 * trk.cfg.route_brake_m_s2 * 0.2)           # 0.2 m to go
+    assert abs(trk._route_dr_speed(np.array([9.8, 2.0, 1.5])) - braking) < 1e-9
+    assert trk._route_dr_speed(np.array([10.2, 2.0, 1.5])) == 0.3   # at or past it: still moving
+    # a waypoint the route runs straight through is no reason to brake; its last one is
+    straight = _route_tracker(run, (START, (2.0, 2.0, 1.5), (6.0, 2.0, 1.5), (10.0, 2.1, 1.5)))
+    assert straight._route_brakes == [True, False, True]
 
 
 def test_a_vertical_reading_on_a_level_route_leg_does_not_stop_the_track():
