@@ -22,10 +22,11 @@ last ``ratio_windows`` ratios: a one-window BPF glitch (S off by tens of %) in t
 called the in-place yaws of the turn flight horizontal, and the sequence rule then held
 that through the whole yaw.
 
-Sequence rule: basic motions follow one another through hover, so a horizontal leg does
-not turn into a yaw without a single-peak (braked, hovering) moment in between; a leg
-flown along an array's line of sight keeps its DoA nearly still and would otherwise read
-as "yaw".
+Sequence rule: basic motions follow one another through hover, so a horizontal leg (or a
+climb) does not turn into a yaw without a single-peak (braked, hovering) moment in between;
+a leg flown along an array's line of sight keeps its DoA nearly still and would otherwise
+read as "yaw", and its ZUPT stops the track (a level warehouse leg read "vertical", then
+"yaw": the track fell 1.5 m back and stood still while the drone flew on).
 
 Azimuth rule (real renders, ``azimuth_rule=True``): at 1 m/s forward flight the front/back
 rotor split is ~1.5 % of the BPF, below what a 50-100 ms window resolves, so a horizontal
@@ -68,7 +69,7 @@ class MotionConfig:
     vertical_ratio: float = 0.008     # |S/S_h - 1| above this at one peak: climbing/descending
     ratio_windows: int = 3            # the hint uses the mean (tilt: median) thrust ratio of this many windows
     tilt_ratio: float = 0.003         # S/S_h - 1 above this at several peaks: tilted (horizontal)
-    sequence_rule: bool = True        # horizontal -> yaw only through hover (the drone brakes first)
+    sequence_rule: bool = True        # horizontal / vertical -> yaw only through hover (the drone brakes first)
     azimuth_rule: bool = True         # a moving azimuth is horizontal flight, whatever the peak count
     smooth_resid_ratio: float = 2.0   # ... and only if the DoA is smooth (not jumping between paths)
     chi2_el_moving: float = 9.0       # elevation trend z^2 (against its own scatter): elevation moves
@@ -125,8 +126,8 @@ class MotionClassifier:
     def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
                azimuth_moving: bool | None = None, elevation_moving: bool | None = None) -> Motion:
         raw = self.decide(n_peaks, doa_stable, thrust_ratio, azimuth_moving, elevation_moving)
-        if self.config.sequence_rule and self.motion == "horizontal" and raw == "yaw":
-            raw = "horizontal"
+        if self.config.sequence_rule and self.motion in ("horizontal", "vertical") and raw == "yaw":
+            raw = self.motion
         self.raw = raw
         if raw == self.motion:
             self._cand, self._cand_n = None, 0

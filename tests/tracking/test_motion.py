@@ -1,4 +1,5 @@
-"""MotionClassifier on synthetic window sequences: the tilt hint against BPF glitches."""
+"""MotionClassifier on synthetic window sequences: the tilt hint against BPF glitches, the
+sequence rule."""
 
 from __future__ import annotations
 
@@ -33,3 +34,18 @@ def test_a_real_tilt_still_reads_horizontal():
     ratios = 1.01 + rng.normal(0.0, 0.002, 30)
     got = _run(MotionClassifier(), ratios, n_peaks=np.full(30, 2), stable=True)
     assert np.all(got[5:] == "horizontal"), got
+
+
+def test_a_climb_turns_into_a_yaw_only_through_hover():
+    """Sequence rule: two peaks at a still DoA right after a climb are no yaw (the drone
+    brakes first); after a hover they are. Read as "yaw" mid-leg, the ZUPT stopped the track
+    (3-array warehouse renders, tuning seeds 0-3: mean 0.82 -> 0.69 m with the rule)."""
+    clf = MotionClassifier()
+    climb = [clf.update(1, False, 1.02, False, True) for _ in range(6)]
+    assert climb[-1] == "vertical"
+    still_two_peaks = [clf.update(2, True, 1.0, False, False) for _ in range(6)]
+    assert all(m == "vertical" for m in still_two_peaks), still_two_peaks
+    hover = [clf.update(1, True, 1.0, False, False) for _ in range(6)]
+    assert hover[-1] == "hover"
+    yaw = [clf.update(2, True, 1.0, False, False) for _ in range(6)]
+    assert yaw[-1] == "yaw"
