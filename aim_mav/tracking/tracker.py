@@ -42,8 +42,8 @@ Real renders (simulator audio through the real front end) differ from the synthe
 observations in five ways the default mode now handles, each measured on tuning renders
 (seed 0, /work/tune) against truth:
 
-* the ceiling reflection biases the elevation UP near the array plane (+2.5..3 deg at
-  measured 9-15 deg): subtracted per ``el_bias_table_deg`` in :meth:`Tracker._doa_unit`;
+* the ceiling reflection biases the elevation UP near the array plane (+1.2..3.2 deg at
+  measured 8-14 deg): subtracted per ``el_bias_table_deg`` in :meth:`Tracker._doa_unit`;
 * forward flight shows ONE BPF family (the split is ~1.5 % at 1 m/s): a moving azimuth
   means horizontal, an elevation moving alone (against its own scatter) vertical
   (:mod:`~aim_mav.tracking.motion`, azimuth rule);
@@ -258,8 +258,8 @@ class TrackerConfig:
     history_s: float = 3.2
     # measured elevation (deg) -> its median ceiling-reflection bias (deg), subtracted; () = off
     el_bias_table_deg: tuple[tuple[float, float], ...] = (
-        (4.0, 0.0), (7.0, 1.0), (9.0, 2.2), (12.0, 2.6), (14.5, 2.4), (17.0, 1.2), (20.0, 0.6), (26.0, 0.35),
-        (40.0, 0.3), (60.0, 0.0))
+        (5.0, 0.0), (6.5, 0.7), (8.0, 1.2), (10.5, 1.7), (12.5, 2.9), (13.5, 3.2), (14.5, 0.9), (15.5, 1.2),
+        (17.5, 0.5), (20.0, 0.6), (26.0, 0.3), (40.0, 0.3), (60.0, 0.0))
     # ceiling image (a horizontal mirror above the arrays, its height learned online): an
     # elevation far above the direct path's that matches the image of the filter's position
     # gives a full bearing on the image point, not just its azimuth
@@ -726,12 +726,20 @@ class Tracker:
 
         A small array's beam is wide in elevation, so the ceiling's image source (same
         azimuth, much higher elevation) merges with the direct path and pulls the measured
-        elevation UP where the direct path is low: on the paper-lab renders +2.3..2.8 deg at
-        measured 9-15 deg, +1.2 at 17, +0.6 at 20, ~0.3 above (median over three tuning
-        flights, seed 0, against truth; rendering without reflections shows none). Range
-        from elevation and height, r_h = dz / tan(el), is short by ~25 % at 10 m without
-        the correction. The table maps the measured elevation to the median bias, which is
-        subtracted (linear interpolation, 0 outside the table).
+        elevation UP where the direct path is low. On the paper-lab renders, through the
+        current front end (echo cancellation included), the median bias is +0.7 deg at
+        measured 6.5 deg, +1.2..1.7 at 8-10.5, +2.9..3.2 at 12.5-13.5, +0.9..1.2 at
+        14.5-15.5, +0.5 at 17.5-20, ~0.3 above (16 LoS and PLoS flights of tuning seeds 0-3,
+        18 790 windows, against truth). Range from elevation and height, r_h = dz / tan(el),
+        is short by ~25 % at 10 m without the correction. The table maps the measured
+        elevation to the median bias, which is subtracted (linear interpolation, 0 outside
+        the table).
+
+        Its limit: the bias depends on where the drone is, not only on the elevation
+        measured. By true elevation it falls from +2.3 deg below 10 deg to +0.3..0.6 above
+        11 deg, so a measured 12-13.5 deg is either a drone near 9.5 deg (+3) or one near
+        12.5 deg (~0): a hover 6 m north-west of the array, at 12.5 deg, measures 12.3 deg
+        and is corrected to 9.4 deg (a range 30 % long).
         """
         d = ob.doa
         if d is None or not (math.isfinite(d.azimuth_rad) and math.isfinite(d.elevation_rad)):

@@ -139,3 +139,46 @@ def test_paper_mode_reads_a_nearby_take_off_as_vertical(small_square_clip):
     # (seed 3); seeds 4, 5: 0.60 / 0.12, 0.38 / 0.69 m and 0.52 / 0.32, 0.36 / 0.67 m
     assert out[1.6][0] > 0.45 and out[1.6][0] > 1.5 * out[0.8][0], out
     assert out[1.6][1] < 0.55 and out[1.6][1] < 0.85 * out[0.8][1], out
+
+
+def test_the_elevation_bias_table_fits_the_front_end():
+    """``el_bias_table_deg`` against truth on a render through the current front end: a hover
+    6 m north of the array (13.6 deg), a leg out to 10 m, a hover there (8.3 deg). The
+    table fitted to an earlier front end left the near hover
+    1.0-1.3 deg low (its range 0.5 m long); this one 0.1-0.3 deg high, and the far hover
+    0.9 deg high (0.5-0.7 before). Seeds 3-5, the bounds with margin."""
+    import math
+
+    from aim_mav.config import Node
+    from aim_mav.frontend.pipeline import FrontEnd
+    from aim_mav.sim import render_audio
+    from aim_mav.sim.scenario import scenario_from_node
+
+    scn = scenario_from_node(Node({
+        "name": "el_bias", "site": "paper_lab_los", "drone": "dji_mini2", "start_m": [9.0, 6.8, 1.5],
+        "plan": [{"hover": {"duration_s": 6.0}}, {"horizontal": {"dy_m": 4.0, "speed_m_s": 1.0}},
+                 {"hover": {"duration_s": 6.0}}],
+        "noise": {"ambient_db": 35.0, "mic_self_noise_db": 35.0},
+    }, source="el_bias"), relative_to=None)
+    res = render_audio(scn, seed=3)
+    arr = scn.site.arrays[0]
+    c = 343.2
+    fe = FrontEnd(arr.geometry, sample_rate_hz=res.sample_rate_hz, speed_of_sound_m_s=c, drone=scn.drone,
+                  array_id=arr.id, units="pascal")
+    trk = Tracker([arr], scn.drone, speed_of_sound_m_s=c)
+    centre, x, n = np.asarray(arr.position_m), res.audio[arr.id], 2400
+    t_s, err = [], []
+    for k in range(x.shape[1] // n):
+        t = (k + 1) * n / res.sample_rate_hz
+        u = trk._doa_unit(fe.process(t, x[:, k * n:(k + 1) * n]))
+        if u is None:
+            continue
+        p = res.flight.position_at(np.array([t]))[0]
+        d = res.flight.position_at(np.array([t - np.linalg.norm(p - centre) / c]))[0] - centre
+        t_s.append(t)
+        err.append(math.degrees(math.asin(u[2])) - math.degrees(math.atan2(d[2], math.hypot(d[0], d[1]))))
+    t_s, err = np.array(t_s), np.array(err)
+    near, far = (t_s > 1.0) & (t_s < 6.0), t_s > t_s[-1] - 5.0
+    assert near.sum() > 60 and far.sum() > 60
+    assert abs(np.median(err[near])) < 0.5, np.median(err[near])
+    assert abs(np.median(err[far])) < 1.2, np.median(err[far])
