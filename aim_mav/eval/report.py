@@ -113,8 +113,9 @@ def write_report(results: Sequence[ExperimentResult], out_dir: str | os.PathLike
     text = "\n\n".join([
         f"# {title}",
         f"Simulated recordings rendered with seed {seed} and trajectories shifted by {list(offset_m)} m. "
-        f"The tracker's defaults were tuned on seeds 0-3 without a shift, the climb and turn flights also "
-        f"shifted by {list(REPORT_OFFSET_M)} m (`aim-mav evaluate --offset` reports another shift). Mean 3-D "
+        f"The tracker's defaults were tuned on seeds 0-6 and 8-13, unshifted and shifted (the climb and turn "
+        f"flights also by {list(REPORT_OFFSET_M)} m), never on seed 7 (`aim-mav evaluate --offset` reports "
+        "another shift). Mean 3-D "
         "error over every estimate of the flight (or of the warehouse region), truth taken at the "
         "estimate's emission time.",
         "## Mean 3-D error",
