@@ -1698,9 +1698,7 @@ class Tracker:
 
     def _route_turns_back(self, k: int) -> bool:
         """Does route segment ``k + 1`` run back along segment ``k`` (within ~25 deg)?"""
-        a, b, c = self._route[k], self._route[k + 1], self._route[k + 2]
-        u, w = b - a, c - b
-        return float(u @ w) < -0.9 * _norm3(u) * _norm3(w)
+        return _turn_cos(self._route[k:k + 3]) < -0.9
 
     def _route_directions(self, k: int, pose: ArrayPose, mirror_z_m: float | None
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
