@@ -1240,7 +1240,8 @@ class Tracker:
             vh = _speed_h(f)
             if vh > 0.3:
                 self._leg_speed = float(self._leg_speeds.add(vh))
-                if self._mid_segment(f.position):
+                if self._route is not None and 0.25 < self._segment_fraction(f.position) < 0.75:
+                    # in the middle half of a route segment: cruising, not accelerating or braking
                     self._cruise_speed = float(self._cruise_speeds.add(vh))
 
         # ---- motion pseudo-measurements (only with a LoS DoA: without one the class rests on
@@ -1593,16 +1594,24 @@ class Tracker:
     def _segment_normal(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """:func:`_route_normal` of the current segment alone, its normals cached; and whether
         ``p`` lies beyond either end of the segment (the foot is then that end)."""
+        n1, n2, ab, _ = self._segment_geometry()
+        s = self._segment_fraction(p)
+        return n1, n2, self._route[self._route_seg] + min(max(s, 0.0), 1.0) * ab, not 0.0 <= s <= 1.0
+
+    def _segment_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """The current route segment's two normals, its vector ``ab`` and ``|ab|^2`` (cached)."""
         seg = self._route_seg
         cached = self._route_normals.get(seg)
         if cached is None:
             n1, n2, _, _ = _route_normal(self._route, self._route[seg], seg, span=1)
             ab = self._route[seg + 1] - self._route[seg]
             cached = self._route_normals[seg] = (n1, n2, ab, max(float(ab @ ab), 1e-12))
-        n1, n2, ab, ab2 = cached
-        a = self._route[seg]
-        s = float((p - a) @ ab) / ab2
-        return n1, n2, a + min(max(s, 0.0), 1.0) * ab, not 0.0 <= s <= 1.0
+        return cached
+
+    def _segment_fraction(self, p: np.ndarray) -> float:
+        """How far along the current route segment ``p`` projects (0 at its start, 1 at its end)."""
+        _, _, ab, ab2 = self._segment_geometry()
+        return float((p - self._route[self._route_seg]) @ ab) / ab2
 
     def _route_segment_from_bearings(self, per, f_pos: np.ndarray) -> None:
         """Advance the route segment from the LoS bearings (not from the filter position).
@@ -1818,15 +1827,6 @@ class Tracker:
                 h[0, :3], h[1, :3] = n1, n2
                 f.update_linear(np.array([n1 @ foot, n2 @ foot]), h, self._route_rr)
 
-    def _mid_segment(self, p: np.ndarray) -> bool:
-        """Is ``p`` (projected onto the current route segment) in the segment's middle half?"""
-        if self._route is None:
-            return False
-        a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
-        d = b - a
-        frac = float((p - a) @ d) / max(float(d @ d), 1e-12)
-        return 0.25 < frac < 0.75
-
     def _route_dr_speed(self, p: np.ndarray) -> float:
         """Deaf on a route, the speed dead-reckoned along the current segment from ``p``.
 
@@ -1841,10 +1841,9 @@ class Tracker:
         """
         v = self._cruise_speed or self._leg_speed
         k = self._route_seg
-        if self._route_brakes[k]:
-            a, b = self._route[k], self._route[k + 1]
-            d = (b - a)[:2]
-            togo = max(float((b[:2] - p[:2]) @ d) / max(float(np.linalg.norm(d)), 1e-9), 0.0)
+        heading = self._route_heading[k]
+        if self._route_brakes[k] and heading is not None:
+            togo = max(float((self._route[k + 1][:2] - p[:2]) @ heading), 0.0)
             v = min(v, max(math.sqrt(2.0 * self.cfg.route_brake_m_s2 * togo), 0.3))
         return v
 
