@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aim_mav.cli import main
-from aim_mav.eval.metrics import detection_scores, ellipsoid_coverage, error_stats, motion_accuracy, position_errors_m
+from aim_mav.eval.metrics import CHI2_3DOF_95, detection_scores, ellipsoid_coverage, error_stats, motion_accuracy, position_errors_m
 from aim_mav.eval.suite import PAPER_SUITE, recording_dir
 from aim_mav.formats import Truth
 from aim_mav.sim import load_scenario
@@ -85,3 +85,9 @@ def test_ellipsoid_coverage_is_95_percent_for_an_honest_covariance_and_less_for_
     assert abs(honest - 0.95) < 0.015                     # binomial sd 0.0034 at n = 4000
     assert ellipsoid_coverage(estimates(0.1), truth) < 0.3   # claims 3.2x less than it knows: ~0.15
     assert np.isnan(ellipsoid_coverage(estimates(1.0, "lost"), truth))   # lost estimates do not count
+
+
+def test_the_written_out_chi_square_quantile_is_scipys() -> None:
+    from scipy.stats import chi2
+
+    assert CHI2_3DOF_95 == pytest.approx(chi2.ppf(0.95, 3), rel=1e-12)

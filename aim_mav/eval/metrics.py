@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
 
 from aim_mav.formats import Truth
 from aim_mav.records import MOTIONS
@@ -19,7 +18,9 @@ from aim_mav.records import MOTIONS
 __all__ = ["ErrorStats", "position_errors_m", "estimate_errors_m", "error_stats", "motion_accuracy", "detection_scores",
            "ellipsoid_coverage"]
 
-CHI2_3DOF_95 = float(chi2.ppf(0.95, 3))   # chi-square quantile, 3 degrees of freedom, 0.95 (7.81)
+# Chi-square quantile, 3 degrees of freedom, 0.95: scipy.stats.chi2.ppf(0.95, 3), written out because
+# importing scipy.stats costs `aim-mav track` half a second at start (a test checks the digits).
+CHI2_3DOF_95 = 7.814727903251178
 
 
 @dataclass(frozen=True)
