@@ -54,3 +54,18 @@ def test_track_wav_that_disagrees_with_manifest_is_one_line(tmp_path, capsys, rn
     assert main(["track", str(tmp_path / "manifest.yaml"), "-o", str(tmp_path / "t.csv")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "a1.wav has 4 channels; respeaker_6mic" in err[0]
+
+
+def test_track_never_imports_scipy_stats(demo_recording, tmp_path) -> None:
+    """scipy.stats costs `aim-mav track` 0.5 s of its start (a 67 s flight tracks in ~4 s),
+    so neither filterpy nor the metrics may pull it in on the way."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from aim_mav.cli import main\n"
+        f"assert main(['track', {str(demo_recording)!r}, '-o', {str(tmp_path / 'track.csv')!r}, '-q']) == 0\n"
+        "assert 'scipy.stats' not in sys.modules, 'scipy.stats was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
