@@ -56,12 +56,12 @@ def test_the_detection_table_says_how_often_a_los_array_is_reported_nlos() -> No
     from aim_mav.eval.suite import ExperimentResult
 
     exp = PAPER_SUITE[0]
-    no_nlos = ExperimentResult(exp, {}, {}, motion_accuracy_los=0.9, nlos_precision=0.0, nlos_recall=float("nan"),
+    no_nlos = ExperimentResult(exp, {}, {}, motion_accuracy_los=0.9, motion_accuracy_settled=0.95, nlos_precision=0.0, nlos_recall=float("nan"),
                                false_nlos=0.036, covered_95=0.93, rtf=12.0)
     row = _detection_table([no_nlos]).splitlines()[2]
     cells = [c.strip() for c in row.split("|")]
     # no NLoS in the truth: a precision of 0 says nothing; the false share does
-    assert cells[3:7] == ["n/a", "n/a", "3.6 %", "93 %"], row
+    assert cells[2:8] == ["90 %", "95 %", "n/a", "n/a", "3.6 %", "93 %"], row
 
 
 def test_ellipsoid_coverage_is_95_percent_for_an_honest_covariance_and_less_for_an_overconfident_one() -> None:
@@ -91,3 +91,20 @@ def test_the_written_out_chi_square_quantile_is_scipys() -> None:
     from scipy.stats import chi2
 
     assert CHI2_3DOF_95 == pytest.approx(chi2.ppf(0.95, 3), rel=1e-12)
+
+
+def test_settled_motion_leaves_out_only_the_slow_ends_of_a_move() -> None:
+    """A leg that eases in (x = t^3 / 3 for 1 s after a 1 s hover, then 1 m/s): the frames labelled horizontal
+    while slower than 0.1 m/s are left out; hovers and the leg at speed stay."""
+    from aim_mav.eval.metrics import settled_motion_mask
+
+    t = np.round(np.arange(0.0, 4.0, 0.01), 6)
+    x = np.where(t < 1.0, 0.0, np.where(t < 2.0, (t - 1.0) ** 3 / 3, 1 / 3 + (t - 2.0)))  # hover 1 s, then the leg
+    motion = np.where(t < 1.0, "hover", "horizontal")
+    truth = Truth(t_s=t, position_m=np.stack([x, np.zeros_like(t), np.ones_like(t)], axis=1),
+                  yaw_deg=np.zeros_like(t), motion=tuple(str(m) for m in motion))
+    keep = settled_motion_mask(truth, t)
+    assert keep[t < 1.0].all()                                    # hover
+    slow = (t >= 1.0) & (t < 2.0) & ((t - 1.0) ** 2 < 0.1 - 0.02)  # speed (t - 1)^2 below 0.1 m/s, less a step
+    assert not keep[slow].any() and slow.sum() > 25
+    assert keep[(t >= 1.0) & ((t - 1.0) ** 2 > 0.1 + 0.02)].all()

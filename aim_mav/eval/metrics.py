@@ -16,7 +16,7 @@ from aim_mav.formats import Truth
 from aim_mav.records import MOTIONS
 
 __all__ = ["ErrorStats", "position_errors_m", "estimate_errors_m", "error_stats", "motion_accuracy", "detection_scores",
-           "ellipsoid_coverage"]
+           "ellipsoid_coverage", "settled_motion_mask"]
 
 # Chi-square quantile, 3 degrees of freedom, 0.95: scipy.stats.chi2.ppf(0.95, 3), written out because
 # importing scipy.stats costs `aim-mav track` half a second at start (a test checks the digits).
@@ -71,6 +71,24 @@ def motion_accuracy(predicted: Sequence[str], true: Sequence[str], mask: np.ndar
         raise ValueError(f"unknown motion classes {bad}")
     m = np.ones(p.shape, bool) if mask is None else np.asarray(mask, bool)
     return float(np.mean(p[m] == t[m])) if m.any() else float("nan")
+
+
+def settled_motion_mask(truth: Truth, t_s: np.ndarray, *, min_speed_m_s: float = 0.1) -> np.ndarray:
+    """Frames whose truth label shows in the drone's motion: a hover or yaw, or a move at
+    ``min_speed_m_s`` or faster.
+
+    A planned move is labelled from its first sample, but the drone starts and stops it
+    smoothly: the squares' legs cover 1.5 cm in their first 0.5 s, and 8 % of their frames
+    are labelled moving at under 0.1 m/s, a motion no DoA or BPF at metres' range can tell
+    from a hover. The motion accuracy on this mask says how the classifier does where the
+    motion can be observed; the accuracy over every LoS frame stays the figure asked for.
+    """
+    t = np.asarray(t_s, dtype=float)
+    speed_t = np.linalg.norm(np.gradient(truth.position_m, truth.t_s, axis=0), axis=1) if len(truth.t_s) > 1 else \
+        np.zeros(len(truth.t_s))
+    speed = np.interp(t, truth.t_s, speed_t)
+    label = np.asarray(truth.motion_at(t))
+    return (label == "hover") | (label == "yaw") | (speed >= min_speed_m_s)
 
 
 def detection_scores(predicted: np.ndarray, true: np.ndarray) -> tuple[float, float]:

@@ -52,9 +52,10 @@ def _number(v: float, *, pct: int | None = None) -> str:
 
 
 def _detection_table(results: Sequence[ExperimentResult]) -> str:
-    lines = ["| experiment | motion class correct (LoS frames) | NLoS precision | NLoS recall | "
-             "LoS array-windows reported NLoS | errors inside the reported 95 % ellipsoid | real-time factor |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| experiment | motion class correct (LoS frames) | ... of them hovering or moving >= 0.1 m/s | "
+             "NLoS precision | NLoS recall | LoS array-windows reported NLoS | errors inside the reported 95 % ellipsoid | "
+             "real-time factor |",
+             "|---|---|---|---|---|---|---|---|"]
     seen = set()
     for r in results:
         if r.experiment.scenario in seen or r.experiment.ablation:
@@ -63,7 +64,8 @@ def _detection_table(results: Sequence[ExperimentResult]) -> str:
         # (no NLoS in the truth: any NLoS report makes the precision 0, which says less than
         # the share of LoS windows reported NLoS beside it)
         precision = r.nlos_precision if np.isfinite(r.nlos_recall) else float("nan")
-        lines.append(f"| {r.experiment.label} | {_number(r.motion_accuracy_los, pct=0)} | {_number(precision)} | "
+        lines.append(f"| {r.experiment.label} | {_number(r.motion_accuracy_los, pct=0)} | "
+                     f"{_number(r.motion_accuracy_settled, pct=0)} | {_number(precision)} | "
                      f"{_number(r.nlos_recall)} | {_number(r.false_nlos, pct=1)} | {_number(r.covered_95, pct=0)} | "
                      f"{_number(r.rtf)}× |")
     return "\n".join(lines)
@@ -122,7 +124,10 @@ def write_report(results: Sequence[ExperimentResult], out_dir: str | os.PathLike
         report_table(results),
         "## Motion classes, NLoS detection, covariance, speed",
         "Default mode. The ellipsoid column: the share of the estimates not reported lost whose error "
-        "lies inside their own reported 95 % position ellipsoid (0.95 when the covariance is honest).",
+        "lies inside their own reported 95 % position ellipsoid (0.95 when the covariance is honest). "
+        "A planned move is labelled from its first sample, but the drone eases into and out of it: the third "
+        "column leaves out the frames labelled moving while the drone is slower than 0.1 m/s (a motion no DoA "
+        "or BPF tells from a hover at metres' range); the second, over every LoS frame, is the figure asked for.",
         _detection_table(results),
         "![error CDFs](cdf.png)",
         "## Notes from the tracker",

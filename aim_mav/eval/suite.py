@@ -32,6 +32,7 @@ from aim_mav.eval.metrics import (
     error_stats,
     estimate_errors_m,
     motion_accuracy,
+    settled_motion_mask,
     position_errors_m,
 )
 
@@ -131,6 +132,7 @@ class ExperimentResult:
     modes: dict[str, ErrorStats]                  # "paper", "aim", "triangulation"
     errors_m: dict[str, np.ndarray] = field(repr=False)
     motion_accuracy_los: float = float("nan")     # default mode, LoS frames
+    motion_accuracy_settled: float = float("nan")  # ... of them, those hovering or moving >= 0.1 m/s
     nlos_precision: float = float("nan")
     nlos_recall: float = float("nan")
     false_nlos: float = float("nan")              # share of truly LoS array-windows reported NLoS
@@ -243,7 +245,9 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
             pos = truth.position_at(tt)
             los_true = {a.id: los_truth(site, tt, pos, a.id) for a in rec.manifest.arrays}
             any_los = np.any(np.stack(list(los_true.values())), axis=0)
-            extra["motion"] = motion_accuracy([e.motion for e in aim.estimates], truth.motion_at(tt), any_los)
+            predicted, labels = [e.motion for e in aim.estimates], truth.motion_at(tt)
+            extra["motion"] = motion_accuracy(predicted, labels, any_los)
+            extra["motion_settled"] = motion_accuracy(predicted, labels, any_los & settled_motion_mask(truth, tt))
             extra["cover"] = ellipsoid_coverage(aim.estimates, truth)
             if aim.los_by_array:
                 ids = list(los_true)
@@ -263,6 +267,7 @@ def _row(exp: Experiment, runs: dict[tuple[str, str | None], _Run], rec, site, t
     return ExperimentResult(
         exp, stats, errors,
         motion_accuracy_los=extra.get("motion", float("nan")),
+        motion_accuracy_settled=extra.get("motion_settled", float("nan")),
         nlos_precision=extra.get("p", float("nan")),
         nlos_recall=extra.get("r", float("nan")),
         false_nlos=extra.get("fp", float("nan")),
