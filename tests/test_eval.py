@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from aim_mav.cli import main
-from aim_mav.eval.metrics import CHI2_3DOF_95, detection_scores, ellipsoid_coverage, error_stats, motion_accuracy, position_errors_m
+from aim_mav.eval.metrics import (CHI2_3DOF_95, detection_scores, ellipsoid_coverage, error_stats, motion_accuracy,
+                                  position_errors_m, settled_motion_mask)
 from aim_mav.eval.suite import PAPER_SUITE, recording_dir
 from aim_mav.formats import Truth
 from aim_mav.sim import load_scenario
@@ -56,8 +57,8 @@ def test_the_detection_table_says_how_often_a_los_array_is_reported_nlos() -> No
     from aim_mav.eval.suite import ExperimentResult
 
     exp = PAPER_SUITE[0]
-    no_nlos = ExperimentResult(exp, {}, {}, motion_accuracy_los=0.9, motion_accuracy_settled=0.95, nlos_precision=0.0, nlos_recall=float("nan"),
-                               false_nlos=0.036, covered_95=0.93, rtf=12.0)
+    no_nlos = ExperimentResult(exp, {}, {}, motion_accuracy_los=0.9, motion_accuracy_settled=0.95, nlos_precision=0.0,
+                               nlos_recall=float("nan"), false_nlos=0.036, covered_95=0.93, rtf=12.0)
     row = _detection_table([no_nlos]).splitlines()[2]
     cells = [c.strip() for c in row.split("|")]
     # no NLoS in the truth: a precision of 0 says nothing; the false share does
@@ -94,10 +95,8 @@ def test_the_written_out_chi_square_quantile_is_scipys() -> None:
 
 
 def test_settled_motion_leaves_out_only_the_slow_ends_of_a_move() -> None:
-    """A leg that eases in (x = t^3 / 3 for 1 s after a 1 s hover, then 1 m/s): the frames labelled horizontal
-    while slower than 0.1 m/s are left out; hovers and the leg at speed stay."""
-    from aim_mav.eval.metrics import settled_motion_mask
-
+    """A leg that eases in (x = t^3 / 3 for 1 s after a 1 s hover, then 1 m/s): the frames
+    labelled horizontal while slower than 0.1 m/s are left out; hovers and the leg at speed stay."""
     t = np.round(np.arange(0.0, 4.0, 0.01), 6)
     x = np.where(t < 1.0, 0.0, np.where(t < 2.0, (t - 1.0) ** 3 / 3, 1 / 3 + (t - 2.0)))  # hover 1 s, then the leg
     motion = np.where(t < 1.0, "hover", "horizontal")

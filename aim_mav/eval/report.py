@@ -53,8 +53,8 @@ def _number(v: float, *, pct: int | None = None) -> str:
 
 def _detection_table(results: Sequence[ExperimentResult]) -> str:
     lines = ["| experiment | motion class correct (LoS frames) | ... of them hovering or moving >= 0.1 m/s | "
-             "NLoS precision | NLoS recall | LoS array-windows reported NLoS | errors inside the reported 95 % ellipsoid | "
-             "real-time factor |",
+             "NLoS precision | NLoS recall | LoS array-windows reported NLoS | "
+             "errors inside the reported 95 % ellipsoid | real-time factor |",
              "|---|---|---|---|---|---|---|---|"]
     seen = set()
     for r in results:

@@ -32,8 +32,8 @@ from aim_mav.eval.metrics import (
     error_stats,
     estimate_errors_m,
     motion_accuracy,
-    settled_motion_mask,
     position_errors_m,
+    settled_motion_mask,
 )
 
 __all__ = [
