@@ -73,7 +73,7 @@ class MotionConfig:
     azimuth_rule: bool = True         # a moving azimuth is horizontal flight, whatever the peak count
     smooth_resid_ratio: float = 2.0   # ... and only if the DoA is smooth (not jumping between paths)
     chi2_el_moving: float = 9.0       # elevation trend z^2 (against its own scatter): elevation moves
-    chi2_az_moving: float = 12.0      # azimuth trend z^2 above this (and the rate floor): azimuth moves
+    chi2_az_moving: float = 8.0       # azimuth trend z^2 above this (and the rate floor): azimuth moves
 
 
 class MotionClassifier:
