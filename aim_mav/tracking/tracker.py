@@ -1806,9 +1806,8 @@ class Tracker:
             elif deaf and self._leg_speed > 0.2:
                 # no DoA at all (deep NLoS): the drone follows its route; keep it moving along
                 # the current segment at the legs' cruise speed
-                a, b = self._route[self._route_seg], self._route[self._route_seg + 1]
-                d = b - a
-                n = float(np.linalg.norm(d))
+                _, _, d, d2 = self._segment_geometry()
+                n = math.sqrt(d2)
                 if n > 1e-6 and abs(d[2]) < 0.5 * n:
                     h = np.zeros((2, f.n))
                     h[0, 3], h[1, 4] = 1.0, 1.0
