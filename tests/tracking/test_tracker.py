@@ -383,38 +383,27 @@ def test_the_acoustic_speed_is_for_a_site_of_one_array(square_one_array, monkeyp
     assert _speed_updates(one_in_los, monkeypatch) == 0
 
 
-def _leg_with_a_deaf_stretch(one_family: bool, route: bool = True):
-    """One array; a 12 m leg at 1.85 m/s whose every DoA is lost from 9.5 to 12.5 s (a rack
-    between the drone and the array), the BPF still heard; the route aid (``route``) gives
-    the leg. ``one_family``: the rotors then show one BPF family, the thrust 0.5 % above
-    hover (the tilt that holds the drag; what the warehouse renders' cruise shows). Returns
-    (deaf interval, per-update rows (t, motion, 3-D error, |sigma|), tracker)."""
+def test_a_leg_flown_on_without_any_doa_stays_horizontal():
+    """One array and a route; a 12 m leg at 1.85 m/s whose every DoA is lost from 9.5 to
+    12.5 s (a rack between the drone and the array), the rotors then showing one BPF family
+    0.25 % above hover (the warehouse renders' cruise). Table 1 alone read that stretch as a
+    climb (one peak, the DoA last seen moving); the track still moves along the leg (the
+    route's dead reckoning), so the class stays horizontal."""
     truth = build_truth((2.0, 2.0, 0.0), [Seg("hover", 1.5), Seg("vertical", 3.0, dz_m=1.5, ramp_s=1.0),
                                           Seg("hover", 1.5), Seg("horizontal", 8.0, move_m=(12.0, 0.0), ramp_s=1.5),
                                           Seg("hover", 4.0)])
     run = synthesize(truth, [placement("a1", (8.0, -6.0, 0.05))], np.random.default_rng(5))
-    aids = Aids(takeoff_m=(2.0, 2.0, 0.0), route_m=[(2.0, 2.0, 0.0), (2.0, 2.0, 1.5), (14.0, 2.0, 1.5)] if route else None)
+    aids = Aids(takeoff_m=(2.0, 2.0, 0.0), route_m=[(2.0, 2.0, 0.0), (2.0, 2.0, 1.5), (14.0, 2.0, 1.5)])
     trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids, config=SYNTH_CFG)
     deaf = (9.5, 12.5)
-    rows = []
+    classes = []
     for obs in run.windows:
         t = obs[0].t_s
         if deaf[0] <= t < deaf[1]:
             f = math.sqrt(sum(p * p for p in obs[0].bpf.peaks_hz) / len(obs[0].bpf.peaks_hz)) * 1.0025
-            bpf = BpfEstimate(f, (f,), (60.0,), 0.9)
-            obs = [dataclasses.replace(o, doa=None, bpf=bpf if one_family else o.bpf) for o in obs]
+            obs = [dataclasses.replace(o, doa=None, bpf=BpfEstimate(f, (f,), (60.0,), 0.9)) for o in obs]
         e = trk.update(t, obs)
-        d = np.array(e.position_m) - truth.at(e.t_s)
-        rows.append((e.t_s, e.motion, float(np.linalg.norm(d)), float(np.linalg.norm(e.sigma_m))))
-    return deaf, rows, trk
-
-
-def test_a_leg_flown_on_without_any_doa_stays_horizontal():
-    """Table 1 alone read the deaf stretch as a climb (one peak, the DoA last seen moving);
-    the track still moves along the leg (the route's dead reckoning), so the class stays
-    horizontal."""
-    deaf, rows, _ = _leg_with_a_deaf_stretch(one_family=True)
-    gap = [r for r in rows if deaf[0] + 0.3 <= r[0] < deaf[1]]
-    assert len(gap) >= 50
-    assert [r[1] for r in gap].count("horizontal") >= 0.9 * len(gap)     # 55 of 55 when written (8 before)
-
+        if deaf[0] + 0.3 <= e.t_s < deaf[1]:
+            classes.append(e.motion)
+    assert len(classes) >= 50
+    assert classes.count("horizontal") >= 0.9 * len(classes)     # 55 of 55 when written (8 before)
