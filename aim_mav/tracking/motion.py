@@ -39,6 +39,13 @@ does not turn a tilted, single-peak horizontal window into "vertical".
 
 Hysteresis: a new class must win ``hold_windows`` consecutive windows before it replaces
 the current one (one-window peak merges in a yaw, a stray peak, do not flip the class).
+
+Moving-track rule (default mode, ``track_moving``): when no DoA shows motion (none in LoS,
+or a still one), Table 1 reads a leg's single BPF family as a climb (the DoA last seen
+moving) or a hover, and the filter then flies the tilt's thrust excess as a climb. A track
+that keeps moving (its bearings, or a route's dead reckoning) is horizontal flight: the
+class is horizontal at once, without hysteresis, while that lasts (warehouse renders: LoS
+frames classified right 62-72 -> 70-76 %).
 """
 
 from __future__ import annotations
@@ -124,19 +131,26 @@ class MotionClassifier:
         return classify_table1(n_peaks, doa_stable)
 
     def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
-               azimuth_moving: bool | None = None, elevation_moving: bool | None = None) -> Motion:
+               azimuth_moving: bool | None = None, elevation_moving: bool | None = None,
+               track_moving: bool = False) -> Motion:
+        """One window: :meth:`decide`, the sequence rule, hysteresis, and the moving-track
+        rule (``track_moving``: the track moves faster than a walking pace; see the module
+        docstring). ``raw`` keeps the window's own class."""
         raw = self.decide(n_peaks, doa_stable, thrust_ratio, azimuth_moving, elevation_moving)
         if self.config.sequence_rule and self.motion in ("horizontal", "vertical") and raw == "yaw":
             raw = self.motion
         self.raw = raw
         if raw == self.motion:
             self._cand, self._cand_n = None, 0
-            return self.motion
-        if raw == self._cand:
-            self._cand_n += 1
         else:
-            self._cand, self._cand_n = raw, 1
-        if self._cand_n >= self.config.hold_windows:
-            self.motion = raw
-            self._cand, self._cand_n = None, 0
+            if raw == self._cand:
+                self._cand_n += 1
+            else:
+                self._cand, self._cand_n = raw, 1
+            if self._cand_n >= self.config.hold_windows:
+                self.motion = raw
+                self._cand, self._cand_n = None, 0
+        if (track_moving and not azimuth_moving and not elevation_moving
+                and (self.motion == "vertical" or (elevation_moving is None and self.motion != "horizontal"))):
+            self.motion = "horizontal"
         return self.motion

@@ -250,7 +250,7 @@ class TrackerConfig:
     level_sigma_db: float = 3.0            # per-window level scatter, for the radial-sign evidence
     max_speed_m_s: float = 6.0             # horizontal speed bound (indoor flight)
     yaw_max_speed_m_s: float = 0.4         # acoustic speed above which "yaw" is read as horizontal
-    moving_track_speed_m_s: float = 0.5    # no DoA motion to read: a track faster than this is in horizontal flight
+    moving_track_speed_m_s: float = 0.5    # no DoA motion to read: a track faster than this is in horizontal flight (motion.py)
     hypothesis_max_s: float = 15.0         # ... or after this long, the better one so far
     hypothesis_chi2: float = 12.0          # NIS difference that decides the radial-sign hypothesis
     inflate_after_rejects: int = 5         # consecutive gated-out LoS bearings -> inflate P ...
@@ -600,17 +600,10 @@ class Tracker:
             el_mov = self._elevation_moving(per)
             if el_mov:
                 self._el_moving_t = t_h
-            az_mov = self._azimuth_moving(per)
-            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, az_mov, el_mov)
-            if (self.mode == "aim" and not az_mov and not el_mov and self._filter is not None
-                    and (self._motion == "vertical" or (el_mov is None and self._motion != "horizontal"))
-                    and float(np.hypot(*self._filter.velocity[:2])) > self.cfg.moving_track_speed_m_s):
-                # no DoA shows motion (none in LoS, or a still one): Table 1 then reads a leg's
-                # single BPF family as a climb (the DoA last seen moving) or a hover, and a
-                # climb flies the tilt's thrust excess as a vertical acceleration. The track
-                # moving on (its bearings, or the route's dead reckoning) says horizontal.
-                # Warehouse renders: LoS frames classified right 62-72 -> 70-76 %
-                self._motion = self.classifier.motion = "horizontal"
+            track_moving = (self.mode == "aim" and self._filter is not None
+                            and _speed_h(self._filter) > self.cfg.moving_track_speed_m_s)
+            self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per), el_mov,
+                                                  track_moving)
             if (self.mode != "paper" and self.classifier.raw == "hover" and calib_ok
                     and all(u is None for st, ob, u, sm, nlos in per)):
                 # no DoA at all (behind a shelf): the classifier's reading of the window, or
