@@ -27,7 +27,11 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "params" / "scenarios" / "pape
 
 
 def _clip(name: str, duration_s: float, seed: int, out: Path):
-    scn = dataclasses.replace(load_scenario(SCENARIOS / f"{name}.yaml"), duration_s=duration_s)
+    return _observed(dataclasses.replace(load_scenario(SCENARIOS / f"{name}.yaml"), duration_s=duration_s), seed, out)
+
+
+def _observed(scn, seed: int, out: Path):
+    """``scn`` rendered into ``out`` and observed: (recording, drone, [(t, observations)], truth)."""
     manifest = render(scn, out, seed=seed)
     rec = open_recording(manifest)
     drone = rec.manifest.drone or load_drone("dji_mini2")
@@ -141,7 +145,7 @@ def test_paper_mode_reads_a_nearby_take_off_as_vertical(small_square_clip):
     assert out[1.6][1] < 0.55 and out[1.6][1] < 0.85 * out[0.8][1], out
 
 
-def test_the_elevation_bias_table_fits_the_front_end():
+def test_the_elevation_bias_table_fits_the_front_end(tmp_path):
     """``el_bias_table_deg`` against truth on a render through the current front end: a hover
     6 m north of the array (13.6 deg), a leg out to 10 m, a hover there (8.3 deg). The
     table fitted to an earlier front end left the near hover
@@ -150,8 +154,6 @@ def test_the_elevation_bias_table_fits_the_front_end():
     import math
 
     from aim_mav.config import Node
-    from aim_mav.frontend.pipeline import FrontEnd
-    from aim_mav.sim import render_audio
     from aim_mav.sim.scenario import scenario_from_node
 
     scn = scenario_from_node(Node({
@@ -160,21 +162,18 @@ def test_the_elevation_bias_table_fits_the_front_end():
                  {"hover": {"duration_s": 6.0}}],
         "noise": {"ambient_db": 35.0, "mic_self_noise_db": 35.0},
     }, source="el_bias"), relative_to=None)
-    res = render_audio(scn, seed=3)
-    arr = scn.site.arrays[0]
-    c = 343.2
-    fe = FrontEnd(arr.geometry, sample_rate_hz=res.sample_rate_hz, speed_of_sound_m_s=c, drone=scn.drone,
-                  array_id=arr.id, units="pascal")
-    trk = Tracker([arr], scn.drone, speed_of_sound_m_s=c)
-    centre, x, n = np.asarray(arr.position_m), res.audio[arr.id], 2400
+    rec, drone, windows, truth = _observed(scn, 3, tmp_path)
+    arr = rec.manifest.arrays[0].placement
+    c = rec.manifest.speed_of_sound_m_s
+    trk = Tracker([arr], drone, speed_of_sound_m_s=c)
+    centre = np.asarray(arr.position_m)
     t_s, err = [], []
-    for k in range(x.shape[1] // n):
-        t = (k + 1) * n / res.sample_rate_hz
-        u = trk._doa_unit(fe.process(t, x[:, k * n:(k + 1) * n]))
+    for t, obs in windows:
+        u = trk._doa_unit(obs[0])
         if u is None:
             continue
-        p = res.flight.position_at(np.array([t]))[0]
-        d = res.flight.position_at(np.array([t - np.linalg.norm(p - centre) / c]))[0] - centre
+        p = truth.position_at(np.array([t]))[0]
+        d = truth.position_at(np.array([t - np.linalg.norm(p - centre) / c]))[0] - centre
         t_s.append(t)
         err.append(math.degrees(math.asin(u[2])) - math.degrees(math.atan2(d[2], math.hypot(d[0], d[1]))))
     t_s, err = np.array(t_s), np.array(err)
