@@ -286,6 +286,20 @@ class AimFilter:
         z, h, rr = terms
         self.ekf.update_terms(z, h @ self.ekf.x, h, rr)
 
+    def decay_velocity(self, axes: tuple[int, ...], alpha: float, sigma_m_s: float) -> None:
+        """Velocity components ``axes`` relax toward 0 by ``alpha`` (= exp(-dt / tau)) while
+        their variance relaxes toward ``sigma_m_s**2``: one step of an Ornstein-Uhlenbeck
+        velocity. Unlike a zero-velocity pseudo-measurement it never shrinks the covariance: a
+        track coasting without any bearing slows down, and its sigma says the drone may not
+        have."""
+        x, p = self.ekf.x, self.ekf.P
+        for a in axes:
+            i = 3 + a
+            x[i, 0] *= alpha
+            p[i, :] *= alpha
+            p[:, i] *= alpha
+            p[i, i] += (1.0 - alpha * alpha) * sigma_m_s**2
+
     def speed(self, speed_m_s: float, sigma_m_s: float) -> None:
         """Horizontal speed |v_xy| (acoustic, eq. 3 integrated): h = |v_xy|,
         H = [0, 0, 0, vx / |v_xy|, vy / |v_xy|, 0]; skipped while |v_xy| < 0.1 m/s."""

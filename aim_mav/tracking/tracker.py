@@ -199,7 +199,9 @@ class TrackerConfig:
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
-    coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route: weak v_xy = 0
+    coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route, a weak DoA heard: weak v_xy = 0
+    coast_tau_s: float = 2.0               # no DoA at all, no route: v_xy relaxes to 0 with this time constant ...
+    coast_speed_sigma_m_s: float = 1.0     # ... and its sigma to this
     los_doa_memory_s: float = 0.5          # no usable DoA this long: the array reads NLoS
     los_usable_share: float = 0.5          # ... nor below this running share of usable windows (report only)
     # shadow: a path that grazes an obstacle's edge keeps its direction (a DoA as good as
@@ -1260,9 +1262,18 @@ class Tracker:
             if not self._nlos_climbing(f, motion):
                 f.zero_velocity((2,), cfg.level_sigma_m_s)
             if self._route is None or self._leg_speed <= 0.2:
-                # no route to follow (or no leg speed to follow it at yet): a weak pull of v_xy
-                # to 0, so that a coasting track cannot run away at a stale velocity
-                f.zero_velocity((0, 1), cfg.coast_damp_sigma_m_s)
+                # no route to follow (or no leg speed to follow it at yet): the track must not
+                # run away at a stale velocity. While some array hears a DoA (a weak azimuth, a
+                # ceiling image) a weak pull of v_xy to 0 is the range prior its azimuth-only
+                # coast rests on (it is what lets the ceiling's height be learnt from the first
+                # image bearings). With no DoA at all that pull stopped the track within 0.5 s
+                # and held its sigma at 0.8 m while the drone flew 5 m on: there v_xy relaxes
+                # instead (Ornstein-Uhlenbeck), and the covariance grows with what is not known
+                if any(ob.doa is not None for st, ob, u, sm, nlos in per):
+                    f.zero_velocity((0, 1), cfg.coast_damp_sigma_m_s)
+                else:
+                    f.decay_velocity((0, 1), math.exp(-max(dt_pred, 0.0) / cfg.coast_tau_s),
+                                     cfg.coast_speed_sigma_m_s)
         elif heard:
             still_raw = self.classifier.raw in ("hover", "yaw")
             if motion in ("hover", "yaw") and still_raw and abs(a_in) < cfg.zupt_max_accel_m_s2:

@@ -383,27 +383,55 @@ def test_the_acoustic_speed_is_for_a_site_of_one_array(square_one_array, monkeyp
     assert _speed_updates(one_in_los, monkeypatch) == 0
 
 
-def test_a_leg_flown_on_without_any_doa_stays_horizontal():
-    """One array and a route; a 12 m leg at 1.85 m/s whose every DoA is lost from 9.5 to
-    12.5 s (a rack between the drone and the array), the rotors then showing one BPF family
-    0.25 % above hover (the warehouse renders' cruise). Table 1 alone read that stretch as a
-    climb (one peak, the DoA last seen moving); the track still moves along the leg (the
-    route's dead reckoning), so the class stays horizontal."""
+def _leg_with_a_deaf_stretch(route: bool, one_family: bool):
+    """One array; a 12 m leg at 1.85 m/s whose every DoA is lost from 9.5 to 12.5 s (a rack
+    between the drone and the array), the BPF still heard. ``route``: the flight's route is
+    an aid (else the take-off point only). ``one_family``: the rotors then show one BPF family
+    0.25 % above hover (the warehouse renders' cruise). Returns (deaf interval, per-update rows
+    (t, motion, 3-D error, |sigma|), tracker)."""
     truth = build_truth((2.0, 2.0, 0.0), [Seg("hover", 1.5), Seg("vertical", 3.0, dz_m=1.5, ramp_s=1.0),
                                           Seg("hover", 1.5), Seg("horizontal", 8.0, move_m=(12.0, 0.0), ramp_s=1.5),
                                           Seg("hover", 4.0)])
     run = synthesize(truth, [placement("a1", (8.0, -6.0, 0.05))], np.random.default_rng(5))
-    aids = Aids(takeoff_m=(2.0, 2.0, 0.0), route_m=[(2.0, 2.0, 0.0), (2.0, 2.0, 1.5), (14.0, 2.0, 1.5)])
+    aids = Aids(takeoff_m=(2.0, 2.0, 0.0),
+                route_m=[(2.0, 2.0, 0.0), (2.0, 2.0, 1.5), (14.0, 2.0, 1.5)] if route else None)
     trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids, config=SYNTH_CFG)
     deaf = (9.5, 12.5)
-    classes = []
+    rows = []
     for obs in run.windows:
         t = obs[0].t_s
         if deaf[0] <= t < deaf[1]:
-            f = math.sqrt(sum(p * p for p in obs[0].bpf.peaks_hz) / len(obs[0].bpf.peaks_hz)) * 1.0025
-            obs = [dataclasses.replace(o, doa=None, bpf=BpfEstimate(f, (f,), (60.0,), 0.9)) for o in obs]
+            bpf = obs[0].bpf
+            if one_family:
+                f = math.sqrt(sum(p * p for p in bpf.peaks_hz) / len(bpf.peaks_hz)) * 1.0025
+                bpf = BpfEstimate(f, (f,), (60.0,), 0.9)
+            obs = [dataclasses.replace(o, doa=None, bpf=bpf) for o in obs]
         e = trk.update(t, obs)
-        if deaf[0] + 0.3 <= e.t_s < deaf[1]:
-            classes.append(e.motion)
+        d = np.asarray(e.position_m) - truth.at(e.t_s)
+        rows.append((e.t_s, e.motion, float(np.linalg.norm(d)), float(np.linalg.norm(e.sigma_m))))
+    return deaf, rows, trk
+
+
+def test_a_leg_flown_on_without_any_doa_stays_horizontal():
+    """On a route, the deaf stretch showing one BPF family: Table 1 alone read it as a climb
+    (one peak, the DoA last seen moving); the track still moves along the leg (the route's
+    dead reckoning), so the class stays horizontal."""
+    deaf, rows, _ = _leg_with_a_deaf_stretch(route=True, one_family=True)
+    classes = [r[1] for r in rows if deaf[0] + 0.3 <= r[0] < deaf[1]]
     assert len(classes) >= 50
     assert classes.count("horizontal") >= 0.9 * len(classes)     # 55 of 55 when written (8 before)
+
+
+def test_a_track_coasting_without_any_doa_says_how_little_it_knows():
+    """Without a route or any DoA the track used to be pulled to v_xy = 0 by a pseudo-
+    measurement every window: it stopped within 0.5 s and its sigma stayed at 0.8 m while the
+    drone flew 5.4 m on; back in LoS its bearings were gated out for 2 s and the track
+    re-acquired at 7 m of error. Now the velocity relaxes (Ornstein-Uhlenbeck) without
+    shrinking the covariance: the sigma covers the error, and the bearings that come back
+    pull the track in."""
+    deaf, rows, trk = _leg_with_a_deaf_stretch(route=False, one_family=False)
+    gap = [r for r in rows if deaf[0] <= r[0] < deaf[1]]
+    assert max(r[2] / r[3] for r in gap) < 1.0    # error within |sigma|
+    after = [r for r in rows if deaf[1] + 1.0 <= r[0] < deaf[1] + 3.0]
+    assert max(r[2] for r in after) < 1.0         # back in LoS
+    assert not trk.summary().notes                # no re-acquisition
