@@ -12,7 +12,8 @@ State ``A = [x, y, z]`` (site frame), a linear Kalman filter
    (horizontal: distance flown over tau from the acoustic speed), eq. 6 (vertical: climb
    over tau from the acoustic a_z) or the current estimate (hover, yaw), with the
    variance of :mod:`~aim_mav.tracking.height`; several LoS arrays are combined in
-   information form.
+   information form (with three rays or more, a height taken from the current estimate
+   counts as known to a metre only, so that the rays' intersection, not the state, fixes it).
 6-7. NLoS when the variance of the smoothed azimuth exceeds the threshold
    (``NlosDetector(mode="paper")``): the DoA is discarded. Fusing the dead-reckoned
    coordinate with a prediction made of the same dead reckoning would only shrink P without
@@ -76,6 +77,10 @@ class PaperFilter:
         self.eq_rel_sigma = 0.6   # floor of one window's eq. 5/6 sigma, relative to h
         self.h_cached_min_m = 0.3  # below this cached height only eq. 5/6 or the elevation place the drone
         self.eq_gate = 3.0         # eq. 5/6 gate against the cached height, in sigmas
+        # with this many LoS rays or more, the cached height is weighed as known to a metre
+        # (see _coordinates), not to the filter's own sigma
+        self.cached_multi_rays = 3
+        self.cached_multi_sigma_m = 1.0
         self.hyps = [_Hyp(_kf(p0, cov0), None)]
         self.best = 0
         self.t_s = float(t_s)
@@ -198,6 +203,7 @@ class PaperFilter:
         info = np.zeros((3, 3))
         vec = np.zeros(3)
         p_now = self.position
+        n_rays = sum(1 for _p, u, _s in los if u[2] >= 0.02)
         for pose, u, sxy in los:
             if u[2] < 0.02:
                 continue
@@ -253,6 +259,15 @@ class PaperFilter:
                 continue
             if h_est is None or not np.isfinite(h_est[1]):
                 h, var_h = h_state, max(var_state, 0.01)
+                if n_rays >= self.cached_multi_rays:
+                    # the cached height is the filter's own estimate, not a measurement: held
+                    # at the filter's (small) sigma, every ray's coordinate sat at the state's
+                    # height, so the arrays all "agreed" with a wrong one (a tuning render came
+                    # back into region A from the deep aisle 3.5 m high with four arrays in LoS,
+                    # and the height drained at 0.04 m/s). Weighed as known to a metre, the
+                    # rays' intersection places the drone; with two rays, one of them possibly
+                    # a bent path the variance test missed, it is not checked, so three
+                    var_h = max(var_h, self.cached_multi_sigma_m**2)
             else:
                 # eq. 5/6 are noisy per window: weigh them against the current height
                 w1, w2 = 1.0 / max(h_est[1], 1e-4), 1.0 / max(var_state, 1e-4)

@@ -107,3 +107,29 @@ def test_algorithm1_no_lockout_below_the_array_plane():
     assert min(heights) >= pf.h_min_m - 1e-9      # never behind (or on) the array plane
     err = np.abs(pf.position - top)
     assert err[2] < 0.2 and np.hypot(err[0], err[1]) < 0.5, pf.position   # measured 0.09 m, 0.35 m
+
+
+def test_algorithm1_several_arrays_correct_a_wrong_cached_height():
+    """A hover at 2 m seen by four arrays in LoS, the state 3 m too high with a small sigma
+    (what paper mode brought back from a deaf stretch on a warehouse render). Each array's
+    coordinate S = c + h q takes h from the state in a hover; weighed at the state's own
+    sigma, all four sat at the wrong height and agreed with it (the height fell 0.04 m/s).
+    With three rays or more their intersection must place the drone."""
+    drone = load_drone("dji_mini2")
+    arrays = [ArrayPose(placement(f"a{k}", xy + (0.05,))) for k, xy in
+              enumerate([(0.0, 0.0), (12.0, 0.0), (12.0, 12.0), (0.0, 12.0)], start=1)]
+    truth = np.array([5.0, 7.0, 2.0])
+    pf = PaperFilter(truth + np.array([0.0, 0.0, 3.0]), np.eye(3) * 0.01, 0.0, drone, TrackerConfig(), poses=arrays)
+    rng = np.random.default_rng(3)
+    sxy = 0.01
+    t = 0.0
+    for _ in range(100):                          # 5 s
+        t += 0.05
+        los = []
+        for arr in arrays:
+            u = arr.to_array(truth - arr.centre_m)
+            u = u / np.linalg.norm(u) + rng.normal(0.0, sxy, 3) * np.array([1.0, 1.0, 0.0])
+            los.append((arr, u / np.linalg.norm(u), sxy))
+        pf.step(t, motion="hover", heard=True, a_z_m_s2=0.0, speed_m_s=0.0, accel_m_s2=0.0,
+                yaw_abs_rad=0.0, los=los, t_h=t, c_m_s=343.0)
+    assert np.linalg.norm(pf.position - truth) < 0.3, pf.position    # measured 0.06 m (2.37 before)
