@@ -26,7 +26,9 @@ when no array is in LoS; ZUPT in hover/yaw (not while the sound says it accelera
 v_z = 0 in horizontal and v_xy = 0 in vertical flight (not on a level leg of a route: a leg
 flown along an array's line of sight moves its elevation alone, as a climb does); without
 any LoS DoA the height is held, except in a climb or descent, which then flies on the
-acoustic a_z alone (eq. 4, the paper's dynamics through NLoS); the acoustic speed |v_h| once the
+acoustic a_z alone (eq. 4, the paper's dynamics through NLoS), and off a route v_xy is pulled
+weakly to 0 while some DoA is heard, or relaxes to 0 with a growing covariance when none is
+(an honest coast); the acoustic speed |v_h| once the
 direction of travel is known and LoS was recent; the aids; the open-side constraint (a
 planar array cannot tell above from below its plane); a speed bound. With one array, each
 horizontal leg also runs a mirrored hypothesis (radial velocity reversed) until the

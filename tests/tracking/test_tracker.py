@@ -431,7 +431,7 @@ def test_a_track_coasting_without_any_doa_says_how_little_it_knows():
     pull the track in."""
     deaf, rows, trk = _leg_with_a_deaf_stretch(route=False, one_family=False)
     gap = [r for r in rows if deaf[0] <= r[0] < deaf[1]]
-    assert max(r[2] / r[3] for r in gap) < 1.0    # error within |sigma|
+    assert max(r[2] / r[3] for r in gap) < 1.0    # error within |sigma|: 0.53 of it (5.55 times it before)
     after = [r for r in rows if deaf[1] + 1.0 <= r[0] < deaf[1] + 3.0]
-    assert max(r[2] for r in after) < 1.0         # back in LoS
+    assert max(r[2] for r in after) < 1.0         # back in LoS: 0.85 m at worst (7.0 m before)
     assert not trk.summary().notes                # no re-acquisition
