@@ -208,8 +208,10 @@ class TrackerConfig:
     los_usable_share: float = 0.5          # ... nor below this running share of usable windows (report only)
     # shadow: a path that grazes an obstacle's edge keeps its direction (a DoA as good as
     # LoS) but loses >= 4.8 dB (Maekawa at zero detour); the source level (level + spreading
-    # at the filter's range) falling this far below its LoS reference reads NLoS (report only; 0: off)
+    # at the filter's range) falling this far below its LoS reference reads NLoS in the report (0: off)
     los_shadow_db: float = 3.0
+    shadow_az_only: bool = True            # ... and while shadowed, with other arrays, its bearing is its azimuth only
+    shadow_az_sigma_rad: float = 0.012     # ... at this sigma
     los_shadow_rate: float = 0.1           # per-window rate of the source level's running mean
     los_shadow_ref_s: float = 5.0          # ... the LoS reference: a slower mean (10x slower in shadow)
     los_shadow_warmup: int = 40            # windows of level before the test reads anything
@@ -1166,6 +1168,17 @@ class Tracker:
             if count:
                 st.el_bad -= cfg.el_bad_rate * st.el_bad
                 st.el_bad_fast -= cfg.el_bad_report_rate * st.el_bad_fast
+            if cfg.shadow_az_only and st.shadowed(cfg) and len(self.arrays) > 1:
+                # the source level sits below this array's LoS reference: the path goes round
+                # an obstacle (over a rack's top, or grazing its end), which keeps the azimuth
+                # better than the elevation, and that elevation pulls the range. With other
+                # arrays the range needs none of it; keep the azimuth (warehouse: a hover at
+                # a waypoint slid 2.5 m along the route toward such an array's bent ray). At
+                # a site of one array the elevation is the range cue, and the level there
+                # also moves with range and thrust: the turn flights lost 0.15 m with it
+                used_az |= self._azimuth_update(f, st, math.atan2(float(u[1]), float(u[0])), dt_i,
+                                                cfg.shadow_az_sigma_rad)
+                continue
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
             nis = f.update_terms(z, hx, h, rr, gate_chi2=cfg.gate_chi2)     # (updates only inside the gate)

@@ -435,3 +435,38 @@ def test_a_track_coasting_without_any_doa_says_how_little_it_knows():
     after = [r for r in rows if deaf[1] + 1.0 <= r[0] < deaf[1] + 3.0]
     assert max(r[2] for r in after) < 1.0         # back in LoS: 0.85 m at worst (7.0 m before)
     assert not trk.summary().notes                # no re-acquisition
+
+
+def test_a_shadowed_array_lends_only_its_azimuth(square_four_arrays):
+    """Four arrays; from 15 to 19.5 s the others hear no DoA and array a2 hears the drone
+    round an obstacle's top: its level 6 dB down, its elevation 4 deg too high, its azimuth
+    as it was (a path over an edge keeps the azimuth). No other array is heard at its usual
+    level, so the level-drop rule cannot set a2 aside; while a2's source level sits below
+    its LoS reference (``los_shadow_db``) only its azimuth is used, and the elevation's pull
+    toward the array is gone."""
+    run = square_four_arrays
+    windows = []
+    for obs in run.windows:
+        row = []
+        for ob in obs:
+            if 15.0 <= ob.t_s < 19.5 and ob.doa is not None:
+                if ob.array_id == "a2":
+                    doa = dataclasses.replace(ob.doa, elevation_rad=ob.doa.elevation_rad + math.radians(4.0))
+                    ob = dataclasses.replace(ob, doa=doa, level_db=ob.level_db - 6.0)
+                else:
+                    ob = dataclasses.replace(ob, doa=None)
+            row.append(ob)
+        windows.append(row)
+
+    def err(**cfg):
+        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=takeoff(run),
+                      config=TrackerConfig(el_bias_table_deg=(), **cfg))
+        out = []
+        for obs in windows:
+            e = trk.update(obs[0].t_s, obs)
+            if e is not None and 16.0 <= e.t_s < 19.5:
+                out.append(np.linalg.norm(np.asarray(e.position_m) - run.truth.at(e.t_s)))
+        return float(np.mean(out))
+
+    with_rule, without = err(), err(shadow_az_only=False)
+    assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.24 m, 2.56 m without
