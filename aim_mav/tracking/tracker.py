@@ -57,7 +57,9 @@ observations in five ways the default mode now handles, each measured on tuning 
 * behind an obstacle the DoA is a reflection's or a diffraction's (elevation +40 deg via
   the ceiling, or none at all): an elevation far off the filter's, or above
   ``max_height_m``, gives an azimuth-only update and, when persistent, makes the array NLoS
-  (:meth:`Tracker.los_by_array`); with a route aid, the segment is chosen from the bearings
+  (:meth:`Tracker.los_by_array`); a LoS-looking DoA whose source level sits below the
+  array's LoS reference (a path over a rack's top or round its end) gives an azimuth-only
+  update too where other arrays hold the range (``shadow_az_only``); with a route aid, the segment is chosen from the bearings
   and the progress along it (not from the short-biased estimate), the track is held between
   the segment's ends, and deaf stretches coast along the segment at the legs' cruise speed,
   braking into a waypoint where the route turns (:meth:`Tracker._route_dr_speed`);
