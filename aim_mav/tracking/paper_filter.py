@@ -203,10 +203,9 @@ class PaperFilter:
         info = np.zeros((3, 3))
         vec = np.zeros(3)
         p_now = self.position
-        n_rays = sum(1 for _p, u, _s in los if u[2] >= 0.02)
-        for pose, u, sxy in los:
-            if u[2] < 0.02:
-                continue
+        rays = [ray for ray in los if ray[1][2] >= 0.02]   # (grazing DoAs give no coordinate)
+        n_rays = len(rays)
+        for pose, u, sxy in rays:
             qv = u / u[2]
             h_state = float(pose.normal_site @ (p_now - pose.centre_m))
             var_state = float(pose.normal_site @ self.P @ pose.normal_site)

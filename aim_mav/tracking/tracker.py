@@ -1164,8 +1164,7 @@ class Tracker:
                 if self._ceiling_update(f, st, u, ob.doa.quality, dt_i):
                     used_az = True
                     continue
-                used_az |= self._azimuth_update(f, st, math.atan2(float(u[1]), float(u[0])), dt_i,
-                                                cfg.reflect_az_sigma_rad)
+                used_az |= self._unit_azimuth_update(f, st, u, dt_i, cfg.reflect_az_sigma_rad)
                 continue
             if count:
                 st.el_bad -= cfg.el_bad_rate * st.el_bad
@@ -1178,8 +1177,7 @@ class Tracker:
                 # a waypoint slid 2.5 m along the route toward such an array's bent ray). At
                 # a site of one array the elevation is the range cue, and the level there
                 # also moves with range and thrust: the turn flights lost 0.15 m with it
-                used_az |= self._azimuth_update(f, st, math.atan2(float(u[1]), float(u[0])), dt_i,
-                                                cfg.shadow_az_sigma_rad)
+                used_az |= self._unit_azimuth_update(f, st, u, dt_i, cfg.shadow_az_sigma_rad)
                 continue
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
@@ -1236,9 +1234,7 @@ class Tracker:
                     if sm is None:
                         continue
                     if not ok:
-                        su = sm.smoothed_unit
-                        ok = self._azimuth_update(f, st, math.atan2(float(su[1]), float(su[0])), dt_i,
-                                                  cfg.nlos_az_sigma_rad)
+                        ok = self._unit_azimuth_update(f, st, sm.smoothed_unit, dt_i, cfg.nlos_az_sigma_rad)
                     if count and u is not None and cfg.el_gate_deg > 0:
                         # does the elevation come back to the direct path's? (el_bad decays)
                         off = self._elevation_off(f, st, u, count_run=False)
@@ -1587,6 +1583,10 @@ class Tracker:
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
         return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2) <= self.cfg.az_gate_chi2
+
+    def _unit_azimuth_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, dt_i: float, sigma_rad: float) -> bool:
+        """:meth:`_azimuth_update` with the azimuth of the array-frame DoA unit vector ``u``."""
+        return self._azimuth_update(f, st, math.atan2(float(u[1]), float(u[0])), dt_i, sigma_rad)
 
     def _height_hold(self, f: AimFilter, per, motion: Motion, count: bool) -> None:
         """Indoor drones hold their altitude between climbs: outside vertical flight the
