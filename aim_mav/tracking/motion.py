@@ -40,6 +40,20 @@ does not turn a tilted, single-peak horizontal window into "vertical".
 Hysteresis: a new class must win ``hold_windows`` consecutive windows before it replaces
 the current one (one-window peak merges in a yaw, a stray peak, do not flip the class).
 
+Yaw rule (default mode, ``yaw_split``; the reported label only): an in-place yaw splits
+the rotor pairs by 5-10 % for the ~0.4 s its torque takes, then by ~2.5 % while it turns
+steadily, which the front end mostly cannot resolve: runs of one family whose S is off by
+2-3 % either way, which the thrust hint reads as a climb, and two-family windows 0.3-0.7 %
+up, which the tilt hint reads as a horizontal start (the renders' in-place yaws: 27 % of
+their LoS windows labelled yaw). Two families split by ``yaw_split`` or more at hover
+thrust (within ``tilt_ratio``), at a still azimuth, while the class is not horizontal and
+the track still, start a yaw; a balanced split of ``yaw_hold_split`` keeps it for
+``yaw_memory_windows``; a moving azimuth ends it (turn flights: 84 %). The filter does NOT act
+on it: a leg flown straight along the only array's line of sight from a hover, its rotors
+split the same way at the same thrust, would read as a yaw, and a zero-velocity update
+would stop its track (synthetic: 7.5 m). :meth:`MotionClassifier.label` gives the class to
+report; :meth:`MotionClassifier.update` returns the filter's, as it was without the rule.
+
 Moving-track rule (default mode, ``track_moving``): when no DoA shows motion (none in LoS,
 or a still one), Table 1 reads a leg's single BPF family as a climb (the DoA last seen
 moving) or a hover, and the filter then flies the tilt's thrust excess as a climb. A track
@@ -50,6 +64,7 @@ frames classified right 62-72 -> 70-76 %).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from aim_mav.records import Motion
@@ -81,6 +96,10 @@ class MotionConfig:
     smooth_resid_ratio: float = 2.0   # ... and only if the DoA is smooth (not jumping between paths)
     chi2_el_moving: float = 9.0       # elevation trend z^2 (against its own scatter): elevation moves
     chi2_az_moving: float = 8.0       # azimuth trend z^2 above this (and the rate floor): azimuth moves
+    yaw_split: float = 0.035          # two families this far apart (of their mean) at hover thrust: a yaw
+    yaw_thrust_band: float = 0.008    # |S/S_h - 1| below this keeps a yaw going (to start one: tilt_ratio)
+    yaw_hold_split: float = 0.02      # a yaw under way: a (balanced) split this large keeps it going
+    yaw_memory_windows: int = 10      # a yaw seen this recently holds through one-peak windows
 
 
 class MotionClassifier:
@@ -93,6 +112,41 @@ class MotionClassifier:
         self._cand_n = 0
         self.raw: Motion = "hover"
         self._ratios: list[float] = []
+        self._since_yaw = 10**9         # windows since the last yaw signature
+        self._yaw_label = False
+
+    def _yawing(self) -> bool:
+        """Whether a yaw's rotor split (at hover thrust) was seen within the memory."""
+        return self.config.yaw_split > 0 and self._since_yaw <= self.config.yaw_memory_windows
+
+    def label(self, motion: Motion) -> Motion:
+        """The class to report for a window whose filter ran on ``motion``: "yaw" while the
+        yaw rule holds (see the module docstring), else ``motion``."""
+        return "yaw" if self._yaw_label else motion
+
+    def _note_yaw(self, n_peaks: int, split: float | None, thrust_ratio: float | None,
+                  azimuth_moving: bool | None, track_moving: bool) -> None:
+        """Yaw rule bookkeeping: a window whose two families split by ``yaw_split`` or more
+        at hover thrust (within ``tilt_ratio``) starts a yaw unless the class is horizontal
+        or the track moves; a split of ``yaw_hold_split`` within ``yaw_thrust_band`` keeps
+        one going; a moving azimuth ends it."""
+        c = self.config
+        if c.yaw_split <= 0:
+            return
+        if azimuth_moving:
+            self._since_yaw = 10**9
+            return
+        if self._yawing():
+            least, band = c.yaw_hold_split, c.yaw_thrust_band
+        elif self.motion != "horizontal" and not track_moving:
+            least, band = c.yaw_split, c.tilt_ratio   # no start where the tilt hint sees a tilt
+        else:
+            least, band = math.inf, 0.0
+        balanced = thrust_ratio is not None and abs(thrust_ratio - 1.0) < band
+        if n_peaks >= 2 and split is not None and split >= least and balanced:
+            self._since_yaw = 0
+        else:
+            self._since_yaw += 1
 
     def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
                azimuth_moving: bool | None = None, elevation_moving: bool | None = None) -> Motion:
@@ -132,10 +186,12 @@ class MotionClassifier:
 
     def update(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
                azimuth_moving: bool | None = None, elevation_moving: bool | None = None,
-               track_moving: bool = False) -> Motion:
+               track_moving: bool = False, split: float | None = None) -> Motion:
         """One window: :meth:`decide`, the sequence rule, hysteresis, and the moving-track
         rule (``track_moving``: the track moves faster than a walking pace; see the module
         docstring). ``raw`` keeps the window's own class."""
+        self._note_yaw(n_peaks, split, thrust_ratio, azimuth_moving, track_moving)
+        self._yaw_label = self._yawing() and azimuth_moving is False and not elevation_moving
         raw = self.decide(n_peaks, doa_stable, thrust_ratio, azimuth_moving, elevation_moving)
         if self.config.sequence_rule and self.motion in ("horizontal", "vertical") and raw == "yaw":
             raw = self.motion

@@ -421,7 +421,7 @@ class Tracker:
         self.cfg = config
         if mode == "paper":
             mc = config.motion
-            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False,
+            self._motion_cfg = MotionConfig(**{**mc.__dict__, "thrust_hint": False, "yaw_split": 0.0,
                                                "window_s": config.paper_motion_window_s})
         else:
             self._motion_cfg = config.motion
@@ -611,7 +611,7 @@ class Tracker:
             track_moving = (self.mode == "aim" and self._filter is not None
                             and _speed_h(self._filter) > self.cfg.moving_track_speed_m_s)
             self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per), el_mov,
-                                                  track_moving)
+                                                  track_moving, _family_split(best.bpf))
             if (self.mode != "paper" and self.classifier.raw == "hover" and calib_ok
                     and all(u is None for st, ob, u, sm, nlos in per)):
                 # no DoA at all (behind a shelf): the classifier's reading of the window, or
@@ -1953,7 +1953,7 @@ class Tracker:
             position_m=(float(p[0]), float(p[1]), float(p[2])),
             velocity_m_s=(float(v[0]), float(v[1]), float(v[2])),
             covariance=np.array(cov, dtype=float, copy=True),
-            motion=motion,
+            motion=self.classifier.label(motion),
             los=bool(los),
             quality=quality,
             status=status,
@@ -1977,6 +1977,14 @@ def _turn_cos(pts: np.ndarray) -> float:
     """Cosine of the turn at the middle of three route points (1: straight on)."""
     u, w = pts[1] - pts[0], pts[2] - pts[1]
     return float(u @ w) / max(_norm3(u) * _norm3(w), 1e-12)
+
+
+def _family_split(bpf) -> float | None:
+    """(max - min) / mean of the BPF families' fundamentals; None with fewer than two."""
+    peaks = [p for p in bpf.peaks_hz if math.isfinite(p) and p > 0]
+    if len(peaks) < 2:
+        return None
+    return (max(peaks) - min(peaks)) / (sum(peaks) / len(peaks))
 
 
 def _speed_h(f: AimFilter) -> float:
