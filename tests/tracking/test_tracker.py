@@ -17,7 +17,7 @@ import pytest
 from aim_mav.config import load_drone
 from aim_mav.records import BpfEstimate, DoaEstimate, Observation
 from aim_mav.tracking import Aids, Tracker, TrackerConfig, TrackingError
-from tests.tracking.synth import Seg, SynthRun, build_truth, placement, synthesize
+from tests.tracking.synth import Seg, SynthRun, build_truth, one_array_run, placement, square_flight, synthesize
 
 
 # the synthetic observations have no ceiling reflection: no elevation-bias correction
@@ -374,7 +374,6 @@ def test_the_acoustic_speed_is_for_a_site_of_one_array(square_one_array, monkeyp
     behind while a single array was in LoS (warehouse tuning renders, region C 0.41 -> 0.25 m
     mean without it), so it is not applied there even when three of four arrays are blocked."""
     from tests.tracking.conftest import SEED, corners_4
-    from tests.tracking.synth import square_flight
 
     one_in_los = synthesize(square_flight(10.0), corners_4(), np.random.default_rng(SEED + 3),
                             nlos={a: [(8.0, 40.0)] for a in ("a2", "a3", "a4")})
@@ -470,3 +469,30 @@ def test_a_shadowed_array_lends_only_its_azimuth(square_four_arrays):
 
     with_rule, without = err(), err(shadow_az_only=False)
     assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.24 m, 2.56 m without
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_one_array_reports_the_elevation_bias_it_cannot_estimate(seed):
+    """A steady elevation bias (0.3 deg: what the ceiling's reflection leaves after the bias
+    table) moves a one-array range by r_h dEl / (sin el cos el) for the whole flight, and the
+    height hold repeats one pseudo-measurement every window: the filter's own covariance
+    covered the error in 17 % / 43 % of the windows (seeds 4, 5). The reported covariance
+    adds both as slow biases (``consider_el_bias_deg``, ``consider_height_m``): 80 % / 88 %.
+    The track itself is the same."""
+    run, _ = one_array_run(square_flight(10.0, start=(1.0, 1.0, 0.3), descend=False), seed, position_m=(14.0, -3.0, 0.05))
+    for obs in run.windows:
+        if obs[0].doa is not None:
+            obs[0] = dataclasses.replace(obs[0], doa=dataclasses.replace(
+                obs[0].doa, elevation_rad=obs[0].doa.elevation_rad + math.radians(0.3)))
+    covered, tracks = {}, {}
+    for on in (False, True):
+        extra = {} if on else {"consider_el_bias_deg": 0.0, "consider_height_m": 0.0}
+        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=(1.0, 1.0, 0.3)),
+                      config=TrackerConfig(el_bias_table_deg=(), **extra))
+        ests = [e for obs in run.windows if (e := trk.update(obs[0].t_s, obs)) is not None]
+        d = np.array([np.array(e.position_m) - run.truth.at(e.t_s) for e in ests])
+        m2 = [float(x @ np.linalg.solve(np.asarray(e.covariance)[:3, :3], x)) for x, e in zip(d, ests)]
+        covered[on] = float(np.mean(np.array(m2) < 7.815))          # inside the 95 % ellipsoid
+        tracks[on] = [e.position_m for e in ests]
+    assert tracks[True] == tracks[False]
+    assert covered[False] < 0.5 and covered[True] > 0.7, covered
