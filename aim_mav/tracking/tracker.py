@@ -1806,9 +1806,15 @@ class Tracker:
 
     def _flies_along_segment(self, f: AimFilter) -> bool:
         """Does the track fly along the current route segment, away from its start, at more
-        than 0.5 m/s? (Arriving at a corner, the velocity points along the previous segment.)"""
+        than 0.5 m/s, and no faster than the legs are flown (1.5 x their speed + 0.5 m/s)?
+        (Arriving at a corner, the velocity points along the previous segment; a bearing that
+        flings the velocity for a window is no drone leaving the waypoint.)"""
         s = self._route_heading[self._route_seg]
-        return s is not None and float(f.velocity[0] * s[0] + f.velocity[1] * s[1]) > 0.5
+        if s is None:
+            return False
+        along = float(f.velocity[0] * s[0] + f.velocity[1] * s[1])
+        v_max = 1.5 * (self._cruise_speed or self._leg_speed) + 0.5 if self._leg_speed > 0.2 else math.inf
+        return 0.5 < along and _speed_h(f) <= v_max
 
     def _apply_aids(self, t_e: float, f: AimFilter, per, count: bool) -> None:
         """Altitude and route aids on ``f``. The route's progress (segment, pauses) is one

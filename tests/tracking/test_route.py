@@ -138,6 +138,13 @@ def test_a_segment_recognised_once_the_drone_flies_it_is_no_pause_when_the_array
     trk._apply_aids(f.t_s, f, heard(f), count=True)
     assert not trk._seg_left
 
+    # a bearing that flings the velocity to 5 m/s for a window (legs flown at 1 m/s) is no
+    # drone leaving the waypoint (warehouse render, seed 21: a jump onto the next leg, then
+    # 3 s dead-reckoned along it at cruise speed while the drone paused at the corner, 2.6 m)
+    f = _on_the_last_leg_flying_at(trk, 5.0)
+    trk._apply_aids(f.t_s, f, heard(f), count=True)
+    assert not trk._seg_left
+
 
 def test_a_weak_azimuth_far_ahead_on_the_next_segment_does_not_snap_the_track():
     """Deaf on a route, weak azimuths that keep missing the track snap it to where their ray
