@@ -214,6 +214,7 @@ class TrackerConfig:
     los_shadow_db: float = 3.0
     shadow_az_only: bool = True            # ... and while shadowed, with other arrays, its bearing is its azimuth only
     shadow_az_sigma_rad: float = 0.012     # ... at this sigma
+    sporadic_az_only: bool = True          # ... and so does an array heard too rarely for DoA window stats
     los_shadow_rate: float = 0.1           # per-window rate of the source level's running mean
     los_shadow_ref_s: float = 5.0          # ... the LoS reference: a slower mean (10x slower in shadow)
     los_shadow_warmup: int = 40            # windows of level before the test reads anything
@@ -1152,10 +1153,13 @@ class Tracker:
         nis_sum = 0.0
         used_az = False
         self._img_used = False
+        # another array hears the drone steadily in LoS this window (its DoA window stats exist)
+        steady = [st.pose.id for st, ob, u, sm, nlos in per if u is not None and not nlos and sm is not None]
         for st, ob, u, sm, nlos in per:
             if u is None or nlos:
                 continue
             any_los_obs = True
+            steady_los = any(k != st.pose.id for k in steady)
             r_i = ranges.get(st.pose.id, 1.0)
             dt_i = (t_h - r_i / self.c) - t_e
             if cfg.el_gate_deg > 0 and self._elevation_off(f, st, u):
@@ -1173,6 +1177,13 @@ class Tracker:
             if count:
                 st.el_bad -= cfg.el_bad_rate * st.el_bad
                 st.el_bad_fast -= cfg.el_bad_report_rate * st.el_bad_fast
+            if cfg.sporadic_az_only and sm is None and steady_los:
+                # heard only now and then (too few DoAs in the motion window for its IQR
+                # fences and trend): the edge of an array's view, where a path bent round a
+                # rack's end comes and goes. Its first bearing after a gap flung a warehouse
+                # track 2.5 m along the aisle at 5 m/s; with other arrays, keep its azimuth
+                used_az |= self._unit_azimuth_update(f, st, u, dt_i, cfg.shadow_az_sigma_rad)
+                continue
             if cfg.shadow_az_only and st.shadowed(cfg) and len(self.arrays) > 1:
                 # the source level sits below this array's LoS reference: the path goes round
                 # an obstacle (over a rack's top, or grazing its end), which keeps the azimuth

@@ -471,6 +471,40 @@ def test_a_shadowed_array_lends_only_its_azimuth(square_four_arrays):
     assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.24 m, 2.56 m without
 
 
+def test_an_array_heard_only_now_and_then_lends_only_its_azimuth(square_four_arrays):
+    """Four arrays; from 15 to 19.5 s a1 hears the drone in every window, a3 and a4 hear no
+    DoA, and a2 hears it in one window of five (too few DoAs for its window statistics: the
+    edge of its view), its elevation 5 deg too high, at its usual level (so the shadow rule
+    does not apply). While another array hears the drone steadily, such a bearing lends only
+    its azimuth."""
+    run = square_four_arrays
+    windows = []
+    for k, obs in enumerate(run.windows):
+        row = []
+        for ob in obs:
+            if 15.0 <= ob.t_s < 19.5 and ob.doa is not None and ob.array_id != "a1":
+                if ob.array_id == "a2" and k % 5 == 0:
+                    ob = dataclasses.replace(ob, doa=dataclasses.replace(
+                        ob.doa, elevation_rad=ob.doa.elevation_rad + math.radians(5.0)))
+                else:
+                    ob = dataclasses.replace(ob, doa=None)
+            row.append(ob)
+        windows.append(row)
+
+    def err(**cfg):
+        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=takeoff(run),
+                      config=TrackerConfig(el_bias_table_deg=(), **cfg))
+        out = []
+        for obs in windows:
+            e = trk.update(obs[0].t_s, obs)
+            if e is not None and 16.0 <= e.t_s < 19.5:
+                out.append(np.linalg.norm(np.asarray(e.position_m) - run.truth.at(e.t_s)))
+        return float(np.mean(out))
+
+    with_rule, without = err(), err(sporadic_az_only=False)
+    assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.13 m, 0.29 m without
+
+
 @pytest.mark.parametrize("seed", [4, 5])
 def test_one_array_reports_the_elevation_bias_it_cannot_estimate(seed):
     """A steady elevation bias (0.3 deg: what the ceiling's reflection leaves after the bias
