@@ -64,7 +64,6 @@ frames classified right 62-72 -> 70-76 %).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from aim_mav.records import Motion
@@ -141,7 +140,8 @@ class MotionClassifier:
         elif self.motion != "horizontal" and not track_moving:
             least, band = c.yaw_split, c.tilt_ratio   # no start where the tilt hint sees a tilt
         else:
-            least, band = math.inf, 0.0
+            self._since_yaw += 1
+            return
         balanced = thrust_ratio is not None and abs(thrust_ratio - 1.0) < band
         if n_peaks >= 2 and split is not None and split >= least and balanced:
             self._since_yaw = 0

@@ -8,12 +8,14 @@ Pipeline of one :meth:`Tracker.update` (DESIGN.md "Tracker", paper Sec. 4-5):
    calibration of S_h (:mod:`~aim_mav.tracking.dynamics`); eq. 3 integrated to an acoustic
    horizontal speed whenever the rotors split (only once calibrated);
 3. motion class, Table 1 with hysteresis (:mod:`~aim_mav.tracking.motion`); in the default
-   mode also the thrust hint, "yaw" with acoustic speed read as horizontal, and a moving
-   track read as horizontal when no DoA shows motion;
+   mode also the thrust hint, "yaw" with acoustic speed read as horizontal, a moving
+   track read as horizontal when no DoA shows motion, and (for the reported label only) an
+   in-place yaw read from its rotor split;
 4. the first fix (see below), then the filter: ``mode="aim"`` (default,
    :class:`~aim_mav.tracking.aim_filter.AimFilter`) or ``mode="paper"`` (Algorithm 1,
    :class:`~aim_mav.tracking.paper_filter.PaperFilter`);
-5. an :class:`~aim_mav.records.Estimate` stamped at *emission* time
+5. an :class:`~aim_mav.records.Estimate` (its covariance, at a site of one array, with the
+   slow errors the filter does not estimate: :meth:`Tracker._reported_cov`) stamped at *emission* time
    ``t_e = t_h - r / c`` with r the range from the estimate to the nearest array heard in
    this update (other arrays' bearings are applied at their own emission times through the
    velocity term of the bearing Jacobian).
