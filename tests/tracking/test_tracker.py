@@ -436,6 +436,25 @@ def test_a_track_coasting_without_any_doa_says_how_little_it_knows():
     assert not trk.summary().notes                # no re-acquisition
 
 
+def _edited(run: SynthRun, edit) -> list:
+    """``run``'s windows, each observation with a DoA from 15 to 19.5 s replaced by
+    ``edit(window_index, observation)``."""
+    return [[edit(k, ob) if 15.0 <= ob.t_s < 19.5 and ob.doa is not None else ob for ob in obs]
+            for k, obs in enumerate(run.windows)]
+
+
+def _mean_error_16_to_19_5_s(run: SynthRun, windows, **cfg) -> float:
+    """Mean 3-D error of the default tracker (take-off aid) on ``windows`` from 16 to 19.5 s."""
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=takeoff(run),
+                  config=TrackerConfig(el_bias_table_deg=(), **cfg))
+    out = []
+    for obs in windows:
+        e = trk.update(obs[0].t_s, obs)
+        if e is not None and 16.0 <= e.t_s < 19.5:
+            out.append(np.linalg.norm(np.asarray(e.position_m) - run.truth.at(e.t_s)))
+    return float(np.mean(out))
+
+
 def test_a_shadowed_array_lends_only_its_azimuth(square_four_arrays):
     """Four arrays; from 15 to 19.5 s the others hear no DoA and array a2 hears the drone
     round an obstacle's top: its level 6 dB down, its elevation 4 deg too high, its azimuth
@@ -444,30 +463,16 @@ def test_a_shadowed_array_lends_only_its_azimuth(square_four_arrays):
     its LoS reference (``los_shadow_db``) only its azimuth is used, and the elevation's pull
     toward the array is gone."""
     run = square_four_arrays
-    windows = []
-    for obs in run.windows:
-        row = []
-        for ob in obs:
-            if 15.0 <= ob.t_s < 19.5 and ob.doa is not None:
-                if ob.array_id == "a2":
-                    doa = dataclasses.replace(ob.doa, elevation_rad=ob.doa.elevation_rad + math.radians(4.0))
-                    ob = dataclasses.replace(ob, doa=doa, level_db=ob.level_db - 6.0)
-                else:
-                    ob = dataclasses.replace(ob, doa=None)
-            row.append(ob)
-        windows.append(row)
 
-    def err(**cfg):
-        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=takeoff(run),
-                      config=TrackerConfig(el_bias_table_deg=(), **cfg))
-        out = []
-        for obs in windows:
-            e = trk.update(obs[0].t_s, obs)
-            if e is not None and 16.0 <= e.t_s < 19.5:
-                out.append(np.linalg.norm(np.asarray(e.position_m) - run.truth.at(e.t_s)))
-        return float(np.mean(out))
+    def edit(k, ob):
+        if ob.array_id != "a2":
+            return dataclasses.replace(ob, doa=None)
+        doa = dataclasses.replace(ob.doa, elevation_rad=ob.doa.elevation_rad + math.radians(4.0))
+        return dataclasses.replace(ob, doa=doa, level_db=ob.level_db - 6.0)
 
-    with_rule, without = err(), err(shadow_az_only=False)
+    windows = _edited(run, edit)
+    with_rule = _mean_error_16_to_19_5_s(run, windows)
+    without = _mean_error_16_to_19_5_s(run, windows, shadow_az_only=False)
     assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.24 m, 2.56 m without
 
 
@@ -478,30 +483,18 @@ def test_an_array_heard_only_now_and_then_lends_only_its_azimuth(square_four_arr
     does not apply). While another array hears the drone steadily, such a bearing lends only
     its azimuth."""
     run = square_four_arrays
-    windows = []
-    for k, obs in enumerate(run.windows):
-        row = []
-        for ob in obs:
-            if 15.0 <= ob.t_s < 19.5 and ob.doa is not None and ob.array_id != "a1":
-                if ob.array_id == "a2" and k % 5 == 0:
-                    ob = dataclasses.replace(ob, doa=dataclasses.replace(
-                        ob.doa, elevation_rad=ob.doa.elevation_rad + math.radians(5.0)))
-                else:
-                    ob = dataclasses.replace(ob, doa=None)
-            row.append(ob)
-        windows.append(row)
 
-    def err(**cfg):
-        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=takeoff(run),
-                      config=TrackerConfig(el_bias_table_deg=(), **cfg))
-        out = []
-        for obs in windows:
-            e = trk.update(obs[0].t_s, obs)
-            if e is not None and 16.0 <= e.t_s < 19.5:
-                out.append(np.linalg.norm(np.asarray(e.position_m) - run.truth.at(e.t_s)))
-        return float(np.mean(out))
+    def edit(k, ob):
+        if ob.array_id == "a1":
+            return ob
+        if ob.array_id == "a2" and k % 5 == 0:
+            return dataclasses.replace(ob, doa=dataclasses.replace(
+                ob.doa, elevation_rad=ob.doa.elevation_rad + math.radians(5.0)))
+        return dataclasses.replace(ob, doa=None)
 
-    with_rule, without = err(), err(sporadic_az_only=False)
+    windows = _edited(run, edit)
+    with_rule = _mean_error_16_to_19_5_s(run, windows)
+    without = _mean_error_16_to_19_5_s(run, windows, sporadic_az_only=False)
     assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.13 m, 0.29 m without
 
 
