@@ -39,6 +39,7 @@ from aim_mav.records import BpfEstimate
 __all__ = [
     "G_M_S2",
     "sum_f2_hz2",
+    "family_split",
     "ThrustCalibration",
     "vertical_accel_m_s2",
     "tilt_rad",
@@ -62,6 +63,17 @@ def sum_f2_hz2(bpf: BpfEstimate | None, n_rotors: int) -> float:
     if np.isfinite(bpf.bpf_hz) and bpf.bpf_hz > 0:
         return float(n_rotors * bpf.bpf_hz**2)
     return float("nan")
+
+
+def family_split(bpf: BpfEstimate | None) -> float | None:
+    """(max - min) / mean of the BPF families' fundamentals (the rotor split, relative);
+    None with fewer than two families."""
+    if bpf is None:
+        return None
+    peaks = [p for p in bpf.peaks_hz if math.isfinite(p) and p > 0]
+    if len(peaks) < 2:
+        return None
+    return (max(peaks) - min(peaks)) / (sum(peaks) / len(peaks))
 
 
 class ThrustCalibration:

@@ -116,7 +116,7 @@ class MotionClassifier:
 
     def _yawing(self) -> bool:
         """Whether a yaw's rotor split (at hover thrust) was seen within the memory."""
-        return self.config.yaw_split > 0 and self._since_yaw <= self.config.yaw_memory_windows
+        return self._since_yaw <= self.config.yaw_memory_windows   # (never, with the rule off)
 
     def label(self, motion: Motion) -> Motion:
         """The class to report for a window whose filter ran on ``motion``: "yaw" while the
@@ -140,13 +140,10 @@ class MotionClassifier:
         elif self.motion != "horizontal" and not track_moving:
             least, band = c.yaw_split, c.tilt_ratio   # no start where the tilt hint sees a tilt
         else:
-            self._since_yaw += 1
-            return
-        balanced = thrust_ratio is not None and abs(thrust_ratio - 1.0) < band
-        if n_peaks >= 2 and split is not None and split >= least and balanced:
-            self._since_yaw = 0
-        else:
-            self._since_yaw += 1
+            least, band = None, 0.0                   # no start from horizontal flight
+        signature = (least is not None and n_peaks >= 2 and split is not None and split >= least
+                     and thrust_ratio is not None and abs(thrust_ratio - 1.0) < band)
+        self._since_yaw = 0 if signature else self._since_yaw + 1
 
     def decide(self, n_peaks: int, doa_stable: bool | None, thrust_ratio: float | None = None,
                azimuth_moving: bool | None = None, elevation_moving: bool | None = None) -> Motion:

@@ -99,7 +99,7 @@ from aim_mav.records import Estimate, Motion, Observation, TrackStatus
 from aim_mav.tracking.aim_filter import AimFilter
 from aim_mav.tracking.doa_window import DoaHistory, DoaWindowStats
 from aim_mav.tracking.dynamics import (
-    SpeedIntegrator, ThrustCalibration, YawIntegrator, sum_f2_hz2, vertical_accel_m_s2,
+    SpeedIntegrator, ThrustCalibration, YawIntegrator, family_split, sum_f2_hz2, vertical_accel_m_s2,
     yaw_accel_rad_s2,
 )
 from aim_mav.tracking.errors import TrackingError
@@ -618,7 +618,7 @@ class Tracker:
             track_moving = (self.mode == "aim" and self._filter is not None
                             and _speed_h(self._filter) > self.cfg.moving_track_speed_m_s)
             self._motion = self.classifier.update(n_peaks, stable, hint_ratio, self._azimuth_moving(per), el_mov,
-                                                  track_moving, _family_split(best.bpf))
+                                                  track_moving, family_split(best.bpf))
             if (self.mode != "paper" and self.classifier.raw == "hover" and calib_ok
                     and all(u is None for st, ob, u, sm, nlos in per)):
                 # no DoA at all (behind a shelf): the classifier's reading of the window, or
@@ -1155,13 +1155,13 @@ class Tracker:
         nis_sum = 0.0
         used_az = False
         self._img_used = False
-        # another array hears the drone steadily in LoS this window (its DoA window stats exist)
-        steady = [st.pose.id for st, ob, u, sm, nlos in per if u is not None and not nlos and sm is not None]
+        # some array hears the drone steadily in LoS this window (its DoA window stats exist;
+        # an array without them is never that array itself)
+        steady_los = any(u is not None and not nlos and sm is not None for st, ob, u, sm, nlos in per)
         for st, ob, u, sm, nlos in per:
             if u is None or nlos:
                 continue
             any_los_obs = True
-            steady_los = any(k != st.pose.id for k in steady)
             r_i = ranges.get(st.pose.id, 1.0)
             dt_i = (t_h - r_i / self.c) - t_e
             if cfg.el_gate_deg > 0 and self._elevation_off(f, st, u):
@@ -1179,21 +1179,19 @@ class Tracker:
             if count:
                 st.el_bad -= cfg.el_bad_rate * st.el_bad
                 st.el_bad_fast -= cfg.el_bad_report_rate * st.el_bad_fast
-            if cfg.sporadic_az_only and sm is None and steady_los:
-                # heard only now and then (too few DoAs in the motion window for its IQR
-                # fences and trend): the edge of an array's view, where a path bent round a
-                # rack's end comes and goes. Its first bearing after a gap flung a warehouse
-                # track 2.5 m along the aisle at 5 m/s; with other arrays, keep its azimuth
-                used_az |= self._unit_azimuth_update(f, st, u, dt_i, cfg.shadow_az_sigma_rad)
-                continue
-            if cfg.shadow_az_only and st.shadowed(cfg) and len(self.arrays) > 1:
-                # the source level sits below this array's LoS reference: the path goes round
-                # an obstacle (over a rack's top, or grazing its end), which keeps the azimuth
-                # better than the elevation, and that elevation pulls the range. With other
-                # arrays the range needs none of it; keep the azimuth (warehouse: a hover at
-                # a waypoint slid 2.5 m along the route toward such an array's bent ray). At
-                # a site of one array the elevation is the range cue, and the level there
-                # also moves with range and thrust: the turn flights lost 0.15 m with it
+            if ((cfg.sporadic_az_only and sm is None and steady_los)
+                    or (cfg.shadow_az_only and len(self.arrays) > 1 and st.shadowed(cfg))):
+                # A path round an obstacle keeps the azimuth better than the elevation, and
+                # that elevation pulls the range; where other arrays hold the range, keep the
+                # azimuth. Two signs of such a path: the array is heard only now and then (too
+                # few DoAs in the motion window for its IQR fences and trend: the edge of its
+                # view, where a path bent round a rack's end comes and goes; its first bearing
+                # after a gap flung a warehouse track 2.5 m along the aisle at 5 m/s), while
+                # another hears the drone steadily; or its source level sits below its LoS
+                # reference (over a rack's top, or grazing its end; a hover at a waypoint slid
+                # 2.5 m along the route toward such a bent ray). At a site of one array the
+                # elevation is the range cue, and the level there also moves with range and
+                # thrust: the turn flights lost 0.15 m with the level rule
                 used_az |= self._unit_azimuth_update(f, st, u, dt_i, cfg.shadow_az_sigma_rad)
                 continue
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
@@ -2033,14 +2031,6 @@ def _turn_cos(pts: np.ndarray) -> float:
     """Cosine of the turn at the middle of three route points (1: straight on)."""
     u, w = pts[1] - pts[0], pts[2] - pts[1]
     return float(u @ w) / max(_norm3(u) * _norm3(w), 1e-12)
-
-
-def _family_split(bpf) -> float | None:
-    """(max - min) / mean of the BPF families' fundamentals; None with fewer than two."""
-    peaks = [p for p in bpf.peaks_hz if math.isfinite(p) and p > 0]
-    if len(peaks) < 2:
-        return None
-    return (max(peaks) - min(peaks)) / (sum(peaks) / len(peaks))
 
 
 def _speed_h(f: AimFilter) -> float:
