@@ -245,9 +245,12 @@ class TrackerConfig:
     height_hold_sigma_m: float = 1.0       # level flight holds its height (0: off)
     height_hold_settle: int = 10           # quiet windows before the hold re-engages
     # reported covariance at a site of one array (default mode): what the filter does not
-    # estimate (Tracker._reported_cov): an elevation bias of this sigma, in range, and ...
-    consider_el_bias_deg: float = 0.3
-    consider_height_m: float = 0.12        # ... a held height off by this sigma (no altitude aid)
+    # estimate (Tracker._reported_cov): an elevation bias of this sigma (deg, by the
+    # estimate's elevation, interpolated, held beyond the ends; () = none), in range, and ...
+    consider_el_bias_deg: tuple[tuple[float, float], ...] = (
+        (7.0, 0.8), (11.5, 0.8), (15.0, 0.5), (20.0, 0.3))
+    consider_height_m: float = 0.12        # ... a held height off by this sigma (no altitude aid), and ...
+    consider_az_bias_deg: float = 0.25     # ... an azimuth bias of this sigma, across the range
     hold_release_accel_m_s2: float = 0.3   # |acoustic a_z| above this releases the hold
     hold_release_level_db: float = 0.8     # |running level innovation| above this releases it (0: off)
     hold_level_rate: float = 0.05          # ... its running-mean rate per window
@@ -447,11 +450,8 @@ class Tracker:
         self._route = None if aids.route_m is None else np.asarray(aids.route_m, dtype=float)
         self._route_seg = 0
         self._route_cand = -1
-        tab = np.asarray(config.el_bias_table_deg, dtype=float).reshape(-1, 2) if config.el_bias_table_deg else None
-        if tab is not None and (tab.shape[0] < 2 or np.any(np.diff(tab[:, 0]) <= 0)):
-            raise TrackingError(f"TrackerConfig.el_bias_table_deg: expected (el_deg, bias_deg) pairs with increasing "
-                                f"el_deg, got {config.el_bias_table_deg!r}")
-        self._el_bias = None if tab is None else (tab[:, 0].tolist(), tab[:, 1].tolist())
+        self._el_bias = _el_table(config.el_bias_table_deg, "el_bias_table_deg", min_rows=2)
+        self._el_consider = _el_table(config.consider_el_bias_deg, "consider_el_bias_deg", min_rows=1)
         self._z_hold: float | None = None
         self._route_normals: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, float]] = {}
         # (segment, array id) -> azimuth, elevation and cos(elevation) of 41 points along the
@@ -1947,20 +1947,29 @@ class Tracker:
     # ================================================================== output
     def _reported_cov(self, t_e: float, p: np.ndarray, cov: np.ndarray) -> np.ndarray:
         """The covariance to report: the filter's, plus, at a site of one array in the
-        default mode, the two errors it takes as noise but that are slow biases (a consider
+        default mode, the errors it takes as noise but that are slow biases (a consider
         covariance; the track itself does not change).
 
         * The elevation bias left after ``el_bias_table_deg`` (the ceiling's reflection
-          depends on where the drone is): ``consider_el_bias_deg`` of elevation moves the
+          depends on where the drone is): ``consider_el_bias_deg`` (by elevation) moves the
           horizontal range r_h = dz / tan(el) by r_h dEl / (sin el cos el), along the
-          horizontal line from the array.
+          horizontal line from the array. Where the bias table is ambiguous (a measured
+          10.5-13.5 deg is a drone near 8-10 deg biased +3 deg or one near 11-13 deg biased
+          ~0), the track's elevation is off by 0.9-1.2 deg rms at 7-13 deg, 0.64 deg at
+          15-20 deg, 0.4 deg above.
         * The held height (``consider_height_m``; not with an altitude aid): the hold is a
           pseudo-measurement repeated every window, so P_zz shrinks to centimetres while the
           height stays as wrong as when the hold engaged.
+        * The azimuth bias of the reflections (``consider_az_bias_deg``), across the range:
+          at 8-10 m the filter's own tangential sigma (a few cm, 20 bearings a second taken
+          as independent) was exceeded twice over by a quarter of the errors.
 
-        On the 35 one-array tuning renders, errors inside their own 95 % ellipsoid: 84 -> 91 %
-        (climb flights 67 -> 86 %, turn 82 -> 88 %, velocity sweep 81 -> 90 %, 10 m squares
-        97 -> 98 %); before, the errors along the range were 1.30 sigma rms, heights 1.44.
+        A route holds the horizontal position across its segment (``route_sigma_m``), so
+        there the two DoA biases count only along the current segment.
+
+        On the 52 one-array tuning renders (turn, climb, velocity sweep), errors inside their
+        own 95 % ellipsoid 82 -> 92 % (turn 87 -> 98 %, climb 83 -> 89 %, velocity sweep
+        68 -> 84 %).
         """
         out = np.array(cov, dtype=float, copy=True)
         if self.mode != "aim" or len(self.arrays) != 1:
@@ -1969,13 +1978,28 @@ class Tracker:
         st = next(iter(self.arrays.values()))
         rel = np.asarray(p, dtype=float) - st.pose.centre_m
         r_h = math.hypot(float(rel[0]), float(rel[1]))
-        if cfg.consider_el_bias_deg > 0 and r_h > 1e-6:
-            el = math.atan2(abs(float(rel[2])), r_h)
-            k = r_h * math.radians(cfg.consider_el_bias_deg) / max(math.sin(el) * math.cos(el), 0.05)
-            d = np.array([rel[0] / r_h, rel[1] / r_h, 0.0])
-            out[:3, :3] += k * k * np.outer(d, d)
+        along = None
+        if self._route is not None:
+            _, _, ab, ab2 = self._segment_geometry()
+            along = ab / math.sqrt(ab2)
+
+        def consider(sigma_m: float, direction: np.ndarray) -> None:
+            if along is not None:
+                sigma_m, direction = sigma_m * float(direction @ along), along
+            out[:3, :3] += sigma_m * sigma_m * np.outer(direction, direction)
+
+        if r_h > 1e-6:
+            radial = np.array([rel[0] / r_h, rel[1] / r_h, 0.0])
+            if self._el_consider is not None:
+                el_deg = math.degrees(math.atan2(abs(float(rel[2])), r_h))
+                xp, fp = self._el_consider
+                sigma_deg = fp[0] if el_deg <= xp[0] else fp[-1] if el_deg >= xp[-1] else _interp_scalar(el_deg, xp, fp)
+                el = math.radians(el_deg)
+                consider(r_h * math.radians(sigma_deg) / max(math.sin(el) * math.cos(el), 0.05), radial)
+            if cfg.consider_az_bias_deg > 0:
+                consider(r_h * math.radians(cfg.consider_az_bias_deg), np.array([-radial[1], radial[0], 0.0]))
         if cfg.consider_height_m > 0 and not math.isfinite(self.aids.altitude_at(t_e)):
-            out[2, 2] += cfg.consider_height_m**2
+            out[2, 2] += cfg.consider_height_m**2   # (a route's pull does not hold a height off)
         return out
 
     def _estimate(self, t_e: float, p: np.ndarray, v: np.ndarray, cov: np.ndarray, motion: Motion, per,
@@ -2013,6 +2037,18 @@ class Tracker:
             status=status,
             reset_counter=self._resets,
         )
+
+
+def _el_table(rows, name: str, *, min_rows: int) -> tuple[list[float], list[float]] | None:
+    """A TrackerConfig table of (elevation_deg, value_deg) rows as (knots, values); None when empty."""
+    if not rows:
+        return None
+    tab = np.asarray(rows, dtype=float)
+    if tab.ndim != 2 or tab.shape[1] != 2 or tab.shape[0] < min_rows or np.any(np.diff(tab[:, 0]) <= 0) \
+            or not np.all(np.isfinite(tab)):
+        raise TrackingError(f"TrackerConfig.{name}: expected at least {min_rows} (el_deg, value_deg) pairs with "
+                            f"increasing el_deg, got {rows!r}")
+    return tab[:, 0].tolist(), tab[:, 1].tolist()
 
 
 def _interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:

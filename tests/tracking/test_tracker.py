@@ -99,7 +99,9 @@ def test_coasting_through_3s_nlos(square_nlos_gap):
     gap = [(w, e) for w, e in ests if e is not None and 19.3 <= e.t_s <= 22.0]
     assert len(gap) >= 50                        # every update in the gap produced an estimate
     sig = np.array([max(e.sigma_m) for _, e in gap])
-    assert sig[-1] > 1.5 * sig[0]
+    # the coast adds variance (measured 0.21 m^2 on the worst axis, the reported covariance's
+    # steady DoA-bias terms on top of it unchanged)
+    assert sig[-1] ** 2 - sig[0] ** 2 > 0.1
     assert all(e.status in ("coasting", "lost") for _, e in gap[20:])
     assert not any(e.los for _, e in gap[20:])
 
@@ -498,28 +500,74 @@ def test_an_array_heard_only_now_and_then_lends_only_its_azimuth(square_four_arr
     assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.13 m, 0.29 m without
 
 
-@pytest.mark.parametrize("seed", [4, 5])
-def test_one_array_reports_the_elevation_bias_it_cannot_estimate(seed):
-    """A steady elevation bias (0.3 deg: what the ceiling's reflection leaves after the bias
-    table) moves a one-array range by r_h dEl / (sin el cos el) for the whole flight, and the
-    height hold repeats one pseudo-measurement every window: the filter's own covariance
-    covered the error in 17 % / 43 % of the windows (seeds 4, 5). The reported covariance
-    adds both as slow biases (``consider_el_bias_deg``, ``consider_height_m``): 80 % / 88 %.
-    The track itself is the same."""
-    run, _ = one_array_run(square_flight(10.0, start=(1.0, 1.0, 0.3), descend=False), seed, position_m=(14.0, -3.0, 0.05))
+_NO_CONSIDER = {"consider_el_bias_deg": (), "consider_height_m": 0.0, "consider_az_bias_deg": 0.0}
+
+
+def _biased_doa(run: SynthRun, *, el_deg: float = 0.0, az_deg: float = 0.0) -> None:
+    """Add a steady bias to every DoA of ``run`` (in place)."""
     for obs in run.windows:
         if obs[0].doa is not None:
             obs[0] = dataclasses.replace(obs[0], doa=dataclasses.replace(
-                obs[0].doa, elevation_rad=obs[0].doa.elevation_rad + math.radians(0.3)))
-    covered, tracks = {}, {}
-    for on in (False, True):
-        extra = {} if on else {"consider_el_bias_deg": 0.0, "consider_height_m": 0.0}
-        trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=Aids(takeoff_m=(1.0, 1.0, 0.3)),
-                      config=TrackerConfig(el_bias_table_deg=(), **extra))
-        ests = [e for obs in run.windows if (e := trk.update(obs[0].t_s, obs)) is not None]
-        d = np.array([np.array(e.position_m) - run.truth.at(e.t_s) for e in ests])
-        m2 = [float(x @ np.linalg.solve(np.asarray(e.covariance)[:3, :3], x)) for x, e in zip(d, ests)]
-        covered[on] = float(np.mean(np.array(m2) < 7.815))          # inside the 95 % ellipsoid
-        tracks[on] = [e.position_m for e in ests]
-    assert tracks[True] == tracks[False]
-    assert covered[False] < 0.5 and covered[True] > 0.7, covered
+                obs[0].doa, elevation_rad=obs[0].doa.elevation_rad + math.radians(el_deg),
+                azimuth_rad=obs[0].doa.azimuth_rad + math.radians(az_deg)))
+
+
+def _reported(run: SynthRun, aids: Aids, **config) -> list:
+    trk = Tracker(run.arrays, run.drone, speed_of_sound_m_s=run.c_m_s, aids=aids,
+                  config=TrackerConfig(el_bias_table_deg=(), **config))
+    return [e for obs in run.windows if (e := trk.update(obs[0].t_s, obs)) is not None]
+
+
+def _covered(run: SynthRun, ests) -> float:
+    """Share of the estimates whose error lies inside their own reported 95 % ellipsoid."""
+    d = np.array([np.array(e.position_m) - run.truth.at(e.t_s) for e in ests])
+    m2 = [float(x @ np.linalg.solve(np.asarray(e.covariance)[:3, :3], x)) for x, e in zip(d, ests)]
+    return float(np.mean(np.array(m2) < 7.815))
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_one_array_reports_the_doa_biases_it_cannot_estimate(seed):
+    """A steady elevation bias (0.3 deg: what the ceiling's reflection leaves after the bias
+    table) moves a one-array range by r_h dEl / (sin el cos el) for the whole flight, a
+    steady azimuth bias (0.25 deg) moves the track across the range, and the height hold
+    repeats one pseudo-measurement every window: the filter's own covariance covered the
+    error in 13 % / 35 % of the windows (seeds 4, 5). The reported covariance adds the three
+    as slow biases (``consider_el_bias_deg``, ``consider_az_bias_deg``,
+    ``consider_height_m``): 82 % / 90 % (without the azimuth's 67 % / 81 %). The track
+    itself is the same."""
+    run, _ = one_array_run(square_flight(10.0, start=(1.0, 1.0, 0.3), descend=False), seed, position_m=(14.0, -3.0, 0.05))
+    _biased_doa(run, el_deg=0.3, az_deg=0.25)
+    aids = Aids(takeoff_m=(1.0, 1.0, 0.3))
+    plain, honest = _reported(run, aids, **_NO_CONSIDER), _reported(run, aids)
+    assert [e.position_m for e in plain] == [e.position_m for e in honest]
+    covered = _covered(run, plain), _covered(run, honest)
+    assert covered[0] < 0.5 and covered[1] > 0.8, covered
+
+
+def test_along_a_route_the_doa_biases_count_only_along_the_segment():
+    """A route holds a one-array track across its segment (the pull of ``route_sigma_m``),
+    so the DoA biases the reported covariance adds lie along the current segment: across it
+    the reported covariance is the filter's own, plus the held height's variance."""
+    truth = square_flight(10.0, start=(1.0, 1.0, 0.3), descend=False)
+    run, _ = one_array_run(truth, 4, position_m=(14.0, -3.0, 0.05))
+    route = [(1.0, 1.0, 0.3), (1.0, 1.0, 1.5), (11.0, 1.0, 1.5), (11.0, 11.0, 1.5), (1.0, 11.0, 1.5), (1.0, 1.0, 1.5)]
+    aids = Aids(takeoff_m=route[0], route_m=route)
+    plain, honest = _reported(run, aids, **_NO_CONSIDER), _reported(run, aids)
+    assert [e.position_m for e in plain] == [e.position_m for e in honest]
+    added = np.array([np.asarray(b.covariance)[:3, :3] - np.asarray(a.covariance)[:3, :3] for a, b in zip(plain, honest)])
+    # the first leg (x from 1 to 11 at y = 1): along it the biases add metres, across it nothing
+    t = np.array([e.t_s for e in honest])
+    leg = np.array([abs(run.truth.at(x)[1] - 1.0) < 0.05 and 3.0 < run.truth.at(x)[0] < 9.0 for x in t])
+    assert leg.sum() > 50
+    assert np.all(added[leg, 0, 0] > 0.01)                                   # along x
+    assert np.allclose(added[leg, 1, 1], 0.0, atol=1e-9)                     # across: y
+    assert np.allclose(added[leg, 2, 2], 0.12**2, atol=1e-9)                 # the held height's
+    off_route = _reported(run, Aids(takeoff_m=route[0]))
+    added_off = np.array([np.asarray(e.covariance)[1, 1] for e in off_route])
+    assert np.median(added_off) > np.median(np.array([np.asarray(e.covariance)[1, 1] for e in honest]))
+
+
+def test_a_bad_consider_table_is_refused(square_one_array):
+    with pytest.raises(TrackingError, match="consider_el_bias_deg"):
+        Tracker(square_one_array.arrays, square_one_array.drone, speed_of_sound_m_s=343.0,
+                config=TrackerConfig(consider_el_bias_deg=((10.0, 1.0), (5.0, 0.5))))
