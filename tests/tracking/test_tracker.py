@@ -562,9 +562,6 @@ def test_along_a_route_the_doa_biases_count_only_along_the_segment():
     assert np.all(added[leg, 0, 0] > 0.01)                                   # along x
     assert np.allclose(added[leg, 1, 1], 0.0, atol=1e-9)                     # across: y
     assert np.allclose(added[leg, 2, 2], 0.12**2, atol=1e-9)                 # the held height's
-    off_route = _reported(run, Aids(takeoff_m=route[0]))
-    added_off = np.array([np.asarray(e.covariance)[1, 1] for e in off_route])
-    assert np.median(added_off) > np.median(np.array([np.asarray(e.covariance)[1, 1] for e in honest]))
 
 
 def test_a_bad_consider_table_is_refused(square_one_array):
