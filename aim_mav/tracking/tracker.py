@@ -2043,7 +2043,10 @@ def _el_table(rows, name: str, *, min_rows: int) -> tuple[list[float], list[floa
     """A TrackerConfig table of (elevation_deg, value_deg) rows as (knots, values); None when empty."""
     if not rows:
         return None
-    tab = np.asarray(rows, dtype=float)
+    try:
+        tab = np.asarray(rows, dtype=float)
+    except (TypeError, ValueError):     # ragged rows, or not numbers
+        tab = np.zeros((0, 0))
     if tab.ndim != 2 or tab.shape[1] != 2 or tab.shape[0] < min_rows or np.any(np.diff(tab[:, 0]) <= 0) \
             or not np.all(np.isfinite(tab)):
         raise TrackingError(f"TrackerConfig.{name}: expected at least {min_rows} (el_deg, value_deg) pairs with "

@@ -564,7 +564,8 @@ def test_along_a_route_the_doa_biases_count_only_along_the_segment():
     assert np.allclose(added[leg, 2, 2], 0.12**2, atol=1e-9)                 # the held height's
 
 
-def test_a_bad_consider_table_is_refused(square_one_array):
+@pytest.mark.parametrize("table", [((10.0, 1.0), (5.0, 0.5)), ((10.0, 1.0), (12.0,)), (("a", 1.0),), ((10.0, math.nan),)])
+def test_a_bad_consider_table_is_refused(square_one_array, table):
     with pytest.raises(TrackingError, match="consider_el_bias_deg"):
         Tracker(square_one_array.arrays, square_one_array.drone, speed_of_sound_m_s=343.0,
-                config=TrackerConfig(consider_el_bias_deg=((10.0, 1.0), (5.0, 0.5))))
+                config=TrackerConfig(consider_el_bias_deg=table))
