@@ -26,6 +26,26 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def host_line() -> str:
+    """The CPU model and a fixed pure-Python loop's time, to read a figure against its host:
+    the same code has measured 2.4 and 4.9 ms per window on two hosts here (the slower a
+    first-generation EPYC at 2 GHz, where the loop of 10^6 additions takes 69-73 ms)."""
+    model = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), model)
+    except OSError:
+        pass
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        s = 0
+        for i in range(1_000_000):
+            s += i
+        best = min(best, time.perf_counter() - t0)
+    return f"host: {model}, {os.cpu_count()} CPU(s); a pure-Python loop of 10^6 additions: {best * 1e3:.0f} ms"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="paper/square_10m_los")
@@ -68,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     cpu = time.process_time() - cpu0 + read_s
     n_arr = len(m.arrays)
     fe, tr = np.array(fe_ms), np.array(tr_ms)
+    print(host_line())
     print(f"recording {manifest} ({rec.duration_s:.1f} s, {n_arr} array(s), {len(fe)} windows, mode {args.mode})")
     print("| stage | median ms / window | p90 ms | per array |")
     print("|---|---|---|---|")
