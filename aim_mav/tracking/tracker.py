@@ -1991,10 +1991,9 @@ class Tracker:
         if r_h > 1e-6:
             radial = np.array([rel[0] / r_h, rel[1] / r_h, 0.0])
             if self._el_consider is not None:
-                el_deg = math.degrees(math.atan2(abs(float(rel[2])), r_h))
+                el = math.atan2(abs(float(rel[2])), r_h)
                 xp, fp = self._el_consider
-                sigma_deg = fp[0] if el_deg <= xp[0] else fp[-1] if el_deg >= xp[-1] else _interp_scalar(el_deg, xp, fp)
-                el = math.radians(el_deg)
+                sigma_deg = _interp_scalar(min(max(math.degrees(el), xp[0]), xp[-1]), xp, fp)   # ends held
                 consider(r_h * math.radians(sigma_deg) / max(math.sin(el) * math.cos(el), 0.05), radial)
             if cfg.consider_az_bias_deg > 0:
                 consider(r_h * math.radians(cfg.consider_az_bias_deg), np.array([-radial[1], radial[0], 0.0]))

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
 
 from aim_mav.config import load_drone
+from aim_mav.eval.metrics import ellipsoid_coverage
 from aim_mav.records import BpfEstimate, DoaEstimate, Observation
 from aim_mav.tracking import Aids, Tracker, TrackerConfig, TrackingError
 from tests.tracking.synth import Seg, SynthRun, build_truth, one_array_run, placement, square_flight, synthesize
@@ -520,9 +522,7 @@ def _reported(run: SynthRun, aids: Aids, **config) -> list:
 
 def _covered(run: SynthRun, ests) -> float:
     """Share of the estimates whose error lies inside their own reported 95 % ellipsoid."""
-    d = np.array([np.array(e.position_m) - run.truth.at(e.t_s) for e in ests])
-    m2 = [float(x @ np.linalg.solve(np.asarray(e.covariance)[:3, :3], x)) for x, e in zip(d, ests)]
-    return float(np.mean(np.array(m2) < 7.815))
+    return ellipsoid_coverage(ests, types.SimpleNamespace(position_at=run.truth.at))
 
 
 @pytest.mark.parametrize("seed", [4, 5])
