@@ -202,6 +202,7 @@ class TrackerConfig:
     route_speed_sigma_m_s: float = 0.3     # deaf on a route: velocity along the segment at the legs' cruise speed
     route_brake_m_s2: float = 1.0          # ... braking into a waypoint where the route turns (Tracker._route_dr_speed)
     route_max_miss_rad: float = 0.15       # a bearing this far from both candidate segments does not vote
+    route_vote_cap_rad: float = 0.05       # ... and a miss counts at most this much (a truncated square; 0: off)
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
@@ -1672,7 +1673,10 @@ class Tracker:
         direction and the directions to points along the segment (azimuth at full weight,
         elevation at ``1 / route_el_deweight``, NLoS arrays by their smoothed azimuth alone)
         once the estimate has come within ``route_advance_m`` (or 30 % of its length) of the
-        current segment's end, along the segment (past the end counts); the next segment that wins
+        current segment's end, along the segment (past the end counts). The squared misses are
+        summed over the arrays, each capped at ``route_vote_cap_rad``: a reflection that fits
+        the next leg at 5 deg and this one at 10 must not outvote a direct bearing that fits
+        this one at 0.5 deg and the next at 5. The next segment that wins
         ``route_hold_windows`` windows in a row becomes the current one (progress is monotonic).
         """
         route = self._route
@@ -1718,6 +1722,10 @@ class Tracker:
                 sc[j] = float(e2.min())
             if sc.min() > self.cfg.route_max_miss_rad**2:
                 continue        # points at neither segment: a wall's image, not the drone
+            if self.cfg.route_vote_cap_rad > 0:
+                # a bearing that fits neither segment well says little about which one it is:
+                # capped, one array's reflection cannot outvote another's direct fit
+                np.minimum(sc, self.cfg.route_vote_cap_rad**2, out=sc)
             n_b += 1
             scores += sc
         if n_b == 0:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
 from aim_mav.records import Observation
 from aim_mav.tracking import Aids, Tracker, TrackerConfig
@@ -309,6 +310,54 @@ def test_a_bearing_beside_a_corner_does_not_pull_the_track_off_the_route():
             err.append(_error_m(e, truth))
     assert np.mean(err) < 0.75
     assert max(err) < 0.9
+
+
+def _unit(st, p) -> np.ndarray:
+    """The array-frame direction from array state ``st`` to the site point ``p``."""
+    d = st.pose.rotation.T @ (np.asarray(p, dtype=float) - st.pose.centre_m)
+    return d / np.linalg.norm(d)
+
+
+def _route_miss_deg(trk: Tracker, st, u: np.ndarray, k: int) -> float:
+    """The route vote's miss of direction ``u`` from segment ``k`` (its own weights), in degrees."""
+    az, el, cos_el = trk._route_directions(k, st.pose, None)
+    daz = (az - np.arctan2(u[1], u[0]) + np.pi) % (2 * np.pi) - np.pi
+    e2 = (daz * cos_el) ** 2 + ((el - np.arcsin(u[2])) / trk.cfg.route_el_deweight) ** 2
+    return float(np.degrees(np.sqrt(e2.min())))
+
+
+@pytest.mark.parametrize("cap_rad, segment_after", [(TrackerConfig().route_vote_cap_rad, 1), (0.0, 2)])
+def test_one_arrays_reflection_does_not_outvote_anothers_direct_bearing(cap_rad, segment_after):
+    """Near a corner the route's next segment is voted for by every array's bearing. Coming out
+    of the warehouse's aisle, one array heard the drone directly (0.5 deg from this leg, 5 deg
+    from the next) while another heard a rack's reflection (5 deg from the next leg, 10 from
+    this one): the squared misses summed, the reflection decided, and the track turned the
+    corner 3 m early (region B, tuning renders at the reporting shift: up to 3 m; mean over
+    nine 0.58 -> 0.46 m with the cap). Each array's miss now counts at most
+    ``route_vote_cap_rad``; without the cap (0) the route advances here."""
+    segs = [Seg("hover", 1.0), Seg("vertical", 3.0, dz_m=1.2, ramp_s=1.0), Seg("hover", 2.0),
+            Seg("horizontal", 9.0, move_m=(8.0, 0.0), ramp_s=1.2), Seg("hover", 2.0)]
+    run = synthesize(build_truth(START, segs), [placement("a1", (6.0, -4.0, 0.05)), placement("a2", (-4.0, 12.0, 0.05))],
+                     np.random.default_rng(SEED))
+    trk = _route_tracker(run, MIRROR_ROUTE, route_vote_cap_rad=cap_rad)
+    for obs in run.windows:
+        if obs[0].t_s > 9.0:
+            break
+        trk.update(obs[0].t_s, obs)
+    assert trk._route_seg == 1
+    drone = np.array([7.6, 2.0, 1.5])          # on segment 1, 2.4 m before its end
+    a1, a2 = trk.arrays["a1"], trk.arrays["a2"]
+    direct = _unit(a1, drone)
+    el, az = np.radians(20.0), np.radians(-27.0)
+    reflection = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    # the premise: a1 fits this leg exactly, a2 the next one better than this one, by more
+    m1 = [_route_miss_deg(trk, a1, direct, k) for k in (1, 2)]
+    m2 = [_route_miss_deg(trk, a2, reflection, k) for k in (1, 2)]
+    assert m1[0] < 0.1 and 2.5 < m1[1] < 4.0, m1
+    assert 9.0 < m2[0] < 11.0 and 4.0 < m2[1] < 6.0, m2
+    for _ in range(2 * trk.cfg.route_hold_windows):
+        trk._route_segment_from_bearings([(a1, None, direct, None, False), (a2, None, reflection, None, False)], drone)
+    assert trk._route_seg == segment_after
 
 
 def test_behind_a_shelf_before_any_leg_was_heard_the_track_does_not_run_off():
