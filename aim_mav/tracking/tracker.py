@@ -1712,14 +1712,7 @@ class Tracker:
                 continue
             else:
                 el_w = self.cfg.route_el_deweight
-            az_m = math.atan2(float(u[1]), float(u[0]))
-            el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
-            sc = np.zeros(hi - seg)
-            for j, k in enumerate(range(seg, hi)):
-                az, el, cos_el = self._route_directions(k, st.pose, zc if mirror else None)
-                daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
-                e2 = (daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2
-                sc[j] = float(e2.min())
+            sc = np.array([self._route_miss2(k, st.pose, u, el_w, zc if mirror else None) for k in range(seg, hi)])
             if sc.min() > self.cfg.route_max_miss_rad**2:
                 continue        # points at neither segment: a wall's image, not the drone
             if self.cfg.route_vote_cap_rad > 0:
@@ -1764,6 +1757,16 @@ class Tracker:
     def _route_turns_back(self, k: int) -> bool:
         """Does route segment ``k + 1`` run back along segment ``k`` (within ~25 deg)?"""
         return _turn_cos(self._route[k:k + 3]) < -0.9
+
+    def _route_miss2(self, k: int, pose: ArrayPose, u: np.ndarray, el_w: float, mirror_z_m: float | None) -> float:
+        """The squared angular distance (rad^2) from the direction ``u`` (array frame) to the
+        nearest of route segment ``k``'s points (or their ceiling images), its azimuth part
+        scaled by cos(elevation) and its elevation part divided by ``el_w``."""
+        az, el, cos_el = self._route_directions(k, pose, mirror_z_m)
+        az_m = math.atan2(float(u[1]), float(u[0]))
+        el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
+        daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
+        return float((((daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2)).min())
 
     def _route_directions(self, k: int, pose: ArrayPose, mirror_z_m: float | None
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

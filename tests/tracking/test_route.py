@@ -319,19 +319,16 @@ def _unit(st, p) -> np.ndarray:
 
 
 def _route_miss_deg(trk: Tracker, st, u: np.ndarray, k: int) -> float:
-    """The route vote's miss of direction ``u`` from segment ``k`` (its own weights), in degrees."""
-    az, el, cos_el = trk._route_directions(k, st.pose, None)
-    daz = (az - np.arctan2(u[1], u[0]) + np.pi) % (2 * np.pi) - np.pi
-    e2 = (daz * cos_el) ** 2 + ((el - np.arcsin(u[2])) / trk.cfg.route_el_deweight) ** 2
-    return float(np.degrees(np.sqrt(e2.min())))
+    """The route vote's miss of direction ``u`` from segment ``k`` (LoS weights), in degrees."""
+    return float(np.degrees(np.sqrt(trk._route_miss2(k, st.pose, u, trk.cfg.route_el_deweight, None))))
 
 
 @pytest.mark.parametrize("cap_rad, segment_after", [(TrackerConfig().route_vote_cap_rad, 1), (0.0, 2)])
 def test_one_arrays_reflection_does_not_outvote_anothers_direct_bearing(cap_rad, segment_after):
     """Near a corner the route's next segment is voted for by every array's bearing. Coming out
     of the warehouse's aisle, one array heard the drone directly (0.5 deg from this leg, 5 deg
-    from the next) while another heard a rack's reflection (5 deg from the next leg, 10 from
-    this one): the squared misses summed, the reflection decided, and the track turned the
+    from the next; here 0 and 3) while another heard a rack's reflection (5 deg from the next
+    leg, 10 from this one): the squared misses summed, the reflection decided, and the track turned the
     corner 3 m early (region B, tuning renders at the reporting shift: up to 3 m; mean over
     nine 0.58 -> 0.46 m with the cap). Each array's miss now counts at most
     ``route_vote_cap_rad``; without the cap (0) the route advances here."""
