@@ -204,6 +204,7 @@ class TrackerConfig:
     route_max_miss_rad: float = 0.15       # a bearing this far from both candidate segments does not vote
     route_vote_cap_rad: float = 0.05       # ... and a miss counts at most this much (a truncated square; 0: off)
     route_advance_m: float = 2.5           # the next segment only within this of the current one's end
+    route_left_min_m: float = 1.0          # heard leaving a waypoint: this far along the next segment
     el_gate_deg: float = 8.0               # elevation this far off the filter's: not the direct path (0: off)
     el_off_inflate: int = 10               # this many elevation-off windows in a row inflate P
     coast_damp_sigma_m_s: float = 1.0      # without LoS DoA and route, a weak DoA heard: weak v_xy = 0
@@ -1828,11 +1829,17 @@ class Tracker:
 
     def _flies_along_segment(self, f: AimFilter) -> bool:
         """Does the track fly along the current route segment, away from its start, at more
-        than 0.5 m/s, and no faster than the legs are flown (1.5 x their speed + 0.5 m/s)?
-        (Arriving at a corner, the velocity points along the previous segment; a bearing that
-        flings the velocity for a window is no drone leaving the waypoint.)"""
-        s = self._route_heading[self._route_seg]
+        than 0.5 m/s, no faster than the legs are flown (1.5 x their speed + 0.5 m/s), and
+        ``route_left_min_m`` or more along it? (Arriving at a corner, the velocity points
+        along the previous segment; a bearing that flings the velocity for a window is no
+        drone leaving the waypoint, nor is a track drifting off it along the next leg, which
+        biased elevations of an array whose ray runs along that leg do.)"""
+        k = self._route_seg
+        s = self._route_heading[k]
         if s is None:
+            return False
+        a = self._route[k]
+        if float((f.position[0] - a[0]) * s[0] + (f.position[1] - a[1]) * s[1]) < self.cfg.route_left_min_m:
             return False
         along = float(f.velocity[0] * s[0] + f.velocity[1] * s[1])
         v_max = 1.5 * (self._cruise_speed or self._leg_speed) + 0.5 if self._leg_speed > 0.2 else math.inf

@@ -101,13 +101,13 @@ def test_the_mirrored_hypothesis_snaps_itself_not_the_route_to_a_weak_azimuth():
         assert trk._route_seg == seg_after, count
 
 
-def _on_the_last_leg_flying_at(trk: Tracker, speed_m_s: float):
-    """A copy of the filter on segment 2 (north from MIRROR_ROUTE[2]), flying north at
-    ``speed_m_s``; segment 2 just entered, with a learnt pause of 3 s at the waypoints."""
+def _on_the_last_leg_flying_at(trk: Tracker, speed_m_s: float, along_m: float = 1.5):
+    """A copy of the filter on segment 2, ``along_m`` north of MIRROR_ROUTE[2], flying north
+    at ``speed_m_s``; segment 2 just entered, with a learnt pause of 3 s at the waypoints."""
     trk._dwell_s, trk._leg_speed = 3.0, 1.0
     trk._enter_segment(2)
     f = trk._filter.copy()
-    f.ekf.x[:3, 0] = np.array(MIRROR_ROUTE[2]) + (0.0, 1.0, 0.0)
+    f.ekf.x[:3, 0] = np.array(MIRROR_ROUTE[2]) + (0.0, along_m, 0.0)
     f.ekf.x[3:6, 0] = (0.0, speed_m_s, 0.0)
     return f
 
@@ -145,6 +145,15 @@ def test_a_segment_recognised_once_the_drone_flies_it_is_no_pause_when_the_array
     f = _on_the_last_leg_flying_at(trk, 5.0)
     trk._apply_aids(f.t_s, f, heard(f), count=True)
     assert not trk._seg_left
+
+    # nor is a track drifting along the next leg before it has gone a metre: biased
+    # elevations of an array whose ray runs along that leg pull it there while the drone
+    # pauses (warehouse tuning render at the reporting shift, seed 9: dead-reckoned at cruise
+    # speed from 0.6 s after the corner, 2.9 m ahead 1.5 s later; region B 0.60 -> 0.49 m)
+    for along_m, left in ((0.5, False), (1.5, True)):
+        f = _on_the_last_leg_flying_at(trk, 1.0, along_m)
+        trk._apply_aids(f.t_s, f, heard(f), count=True)
+        assert trk._seg_left is left, along_m
 
 
 def test_a_weak_azimuth_far_ahead_on_the_next_segment_does_not_snap_the_track():
