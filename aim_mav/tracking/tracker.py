@@ -1767,7 +1767,8 @@ class Tracker:
         az_m = math.atan2(float(u[1]), float(u[0]))
         el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
         daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
-        return float((((daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2)).min())
+        e2 = (daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2
+        return float(e2.min())
 
     def _route_directions(self, k: int, pose: ArrayPose, mirror_z_m: float | None
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
