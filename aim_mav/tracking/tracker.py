@@ -1713,7 +1713,10 @@ class Tracker:
                 continue
             else:
                 el_w = self.cfg.route_el_deweight
-            sc = np.array([self._route_miss2(k, st.pose, u, el_w, zc if mirror else None) for k in range(seg, hi)])
+            az_m = math.atan2(float(u[1]), float(u[0]))
+            el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
+            sc = np.array([self._route_miss2(k, st.pose, az_m, el_m, el_w, zc if mirror else None)
+                           for k in range(seg, hi)])
             if sc.min() > self.cfg.route_max_miss_rad**2:
                 continue        # points at neither segment: a wall's image, not the drone
             if self.cfg.route_vote_cap_rad > 0:
@@ -1759,13 +1762,12 @@ class Tracker:
         """Does route segment ``k + 1`` run back along segment ``k`` (within ~25 deg)?"""
         return _turn_cos(self._route[k:k + 3]) < -0.9
 
-    def _route_miss2(self, k: int, pose: ArrayPose, u: np.ndarray, el_w: float, mirror_z_m: float | None) -> float:
-        """The squared angular distance (rad^2) from the direction ``u`` (array frame) to the
-        nearest of route segment ``k``'s points (or their ceiling images), its azimuth part
-        scaled by cos(elevation) and its elevation part divided by ``el_w``."""
+    def _route_miss2(self, k: int, pose: ArrayPose, az_m: float, el_m: float, el_w: float,
+                     mirror_z_m: float | None) -> float:
+        """The squared angular distance (rad^2) from the direction (``az_m``, ``el_m``; array
+        frame) to the nearest of route segment ``k``'s points (or their ceiling images), its
+        azimuth part scaled by cos(elevation) and its elevation part divided by ``el_w``."""
         az, el, cos_el = self._route_directions(k, pose, mirror_z_m)
-        az_m = math.atan2(float(u[1]), float(u[0]))
-        el_m = math.asin(max(-1.0, min(1.0, float(u[2]))))
         daz = (az - az_m + np.pi) % (2 * np.pi) - np.pi
         e2 = (daz * cos_el) ** 2 + ((el - el_m) / el_w) ** 2
         return float(e2.min())
@@ -1835,12 +1837,10 @@ class Tracker:
         along the previous segment; a bearing that flings the velocity for a window is no
         drone leaving the waypoint, nor is a track drifting off it along the next leg, which
         biased elevations of an array whose ray runs along that leg do.)"""
-        k = self._route_seg
-        s = self._route_heading[k]
+        s = self._route_heading[self._route_seg]
         if s is None:
             return False
-        a = self._route[k]
-        if float((f.position[0] - a[0]) * s[0] + (f.position[1] - a[1]) * s[1]) < self.cfg.route_left_min_m:
+        if self._segment_fraction(f.position) * math.sqrt(self._segment_geometry()[3]) < self.cfg.route_left_min_m:
             return False
         along = float(f.velocity[0] * s[0] + f.velocity[1] * s[1])
         v_max = 1.5 * (self._cruise_speed or self._leg_speed) + 0.5 if self._leg_speed > 0.2 else math.inf

@@ -329,7 +329,8 @@ def _unit(st, p) -> np.ndarray:
 
 def _route_miss_deg(trk: Tracker, st, u: np.ndarray, k: int) -> float:
     """The route vote's miss of direction ``u`` from segment ``k`` (LoS weights), in degrees."""
-    return float(np.degrees(np.sqrt(trk._route_miss2(k, st.pose, u, trk.cfg.route_el_deweight, None))))
+    az, el = float(np.arctan2(u[1], u[0])), float(np.arcsin(u[2]))
+    return float(np.degrees(np.sqrt(trk._route_miss2(k, st.pose, az, el, trk.cfg.route_el_deweight, None))))
 
 
 @pytest.mark.parametrize("cap_rad, segment_after", [(TrackerConfig().route_vote_cap_rad, 1), (0.0, 2)])
