@@ -24,6 +24,15 @@ This keeps the true noise shape: elevation near the array plane is weak (``d|u_x
 
 A Mahalanobis gate on the innovation rejects outliers.
 
+Bias sensitivities (optional, :meth:`AimFilter.track_biases`): the filter takes each
+window's DoA error as independent, but part of it is a bias of the array's that varies
+slowly with where the drone is (reflections). Alongside the state the filter can carry
+``S = d x / d b``, the sensitivity of its estimate to a constant azimuth and elevation bias
+of each array's DoA, propagated with the filter's own gains (a consider analysis: ``S <- F S``
+in the prediction, ``S <- (I - K H) S + K D`` in an update whose measurement moves by ``D b``
+with the biases, ``D = 0`` for the pseudo-measurements). The state and P never see it; the
+tracker adds ``S B S^T`` to the covariance it reports (B: the biases' variances).
+
 Level (optional, ``n_level`` extra states): the band level of array k follows spherical
 spreading, ``L_k = L0_k - 20 log10 r_k``, with the unknown source level L0_k (array gain,
 drone loudness) a slowly wandering state. Level *changes* then carry range changes: the one
@@ -50,12 +59,24 @@ import scipy.linalg
 
 from aim_mav.tracking._filterpy import ExtendedKalmanFilter  # filterpy's, without scipy.stats
 
-__all__ = ["AimFilter"]
+__all__ = ["AZIMUTH_BIAS_JACOBIAN", "AimFilter", "doa_bias_jacobian"]
 
 
 _DIRECT = np.ones(3)                    # the drone itself
 _EYE3 = np.eye(3)
 _MIRROR = np.array([1.0, 1.0, -1.0])    # its image in a horizontal mirror
+
+
+AZIMUTH_BIAS_JACOBIAN = np.array([[1.0, 0.0]])      # an azimuth measurement moves with the azimuth bias alone
+
+
+def doa_bias_jacobian(u_array: np.ndarray) -> np.ndarray:
+    """``d u_xy / d (azimuth, elevation)`` at the array-frame unit vector ``u_array`` [2 x 2]:
+    how a bearing measurement (:meth:`AimFilter.bearing_terms`) moves with the DoA's biases."""
+    ce = math.hypot(float(u_array[0]), float(u_array[1]))
+    se = float(u_array[2])
+    ca, sa = (float(u_array[0]) / ce, float(u_array[1]) / ce) if ce > 1e-9 else (1.0, 0.0)
+    return np.array([[-ce * sa, -se * ca], [ce * ca, -se * sa]])
 
 
 def _inv(s: np.ndarray) -> np.ndarray:
@@ -80,10 +101,14 @@ class _Ekf(ExtendedKalmanFilter):
     distance ``y^T S^-1 y`` from the same S^-1, skipping the update when it exceeds ``gate``.
     """
 
+    bias_sens: np.ndarray | None = None    # d x / d b (AimFilter.track_biases), None: not tracked
+
     def update_terms(self, z: np.ndarray, hx: np.ndarray, H: np.ndarray, R: np.ndarray,
-                     gate: float | None = None) -> float:
+                     gate: float | None = None, bias: tuple[int, np.ndarray] | None = None) -> float:
         """The update; returns ``y^T S^-1 y`` (inf if S is singular or it is not finite) when
-        ``gate`` is given, and then updates only if it is at most ``gate`` (0.0 without a gate)."""
+        ``gate`` is given, and then updates only if it is at most ``gate`` (0.0 without a gate).
+        ``bias``: ``(col, D)``, the measurement's dependence ``D`` on the biases from column
+        ``col`` on (for ``bias_sens``)."""
         PHT = np.dot(self.P, H.T)
         S = np.dot(H, PHT) + R
         y = np.subtract(z, hx)
@@ -105,6 +130,12 @@ class _Ekf(ExtendedKalmanFilter):
         self.x = self.x + np.dot(K, y)
         I_KH = self._I - np.dot(K, H)
         self.P = np.dot(I_KH, self.P).dot(I_KH.T) + np.dot(K, R).dot(K.T)
+        if self.bias_sens is not None:
+            sens = np.dot(I_KH, self.bias_sens)
+            if bias is not None:     # (first column, D): this measurement moves by D b[col:col + D.cols]
+                col, d = bias
+                sens[:, col:col + d.shape[1]] += np.dot(K, d)
+            self.bias_sens = sens
         self.z = z
         self._log_likelihood = self._likelihood = self._mahalanobis = None
         return d2
@@ -141,7 +172,24 @@ class AimFilter:
         f = AimFilter(self.x.copy(), self.P.copy(), self.t_s, n_level=self.n_level, level_init=self.level_init,
                       mirror=self.i_mirror >= 0)
         f.mirror_init = self.mirror_init
+        if self.ekf.bias_sens is not None:
+            f.ekf.bias_sens = self.ekf.bias_sens.copy()
         return f
+
+    # ------------------------------------------------------------------ bias sensitivities
+    def track_biases(self, n_bias: int) -> None:
+        """Carry ``d x / d b`` for ``n_bias`` constant DoA biases from now on (zero so far)."""
+        self.ekf.bias_sens = np.zeros((self.n, int(n_bias)))
+
+    @property
+    def bias_sensitivity(self) -> np.ndarray | None:
+        """``d x / d b`` [shape=(n, n_bias)], None when not tracked."""
+        return self.ekf.bias_sens
+
+    def _forget_sensitivity(self, rows) -> None:
+        """States set afresh (a jump, a first value) do not depend on the biases so far."""
+        if self.ekf.bias_sens is not None:
+            self.ekf.bias_sens[rows, :] = 0.0
 
     @property
     def mirror_z(self) -> float | None:
@@ -157,6 +205,7 @@ class AimFilter:
         self.ekf.P[:, i] = 0.0
         self.ekf.P[i, i] = sigma_m**2
         self.mirror_init = True
+        self._forget_sensitivity(i)
 
     # ------------------------------------------------------------------ state
     @property
@@ -195,6 +244,8 @@ class AimFilter:
         b[2, 0], b[5, 0] = 0.5 * dt**2, dt
         self._u[0, 0] = a_z_m_s2 if math.isfinite(a_z_m_s2) else 0.0
         self.ekf.predict(u=self._u)
+        if self.ekf.bias_sens is not None:
+            self.ekf.bias_sens = np.dot(f, self.ekf.bias_sens)
         self.t_s = float(t_s)
 
     # ------------------------------------------------------------------ bearing
@@ -262,17 +313,20 @@ class AimFilter:
         return np.array([[hx + dz]]), np.array([[hx]]), h, np.array([[sigma_rad**2]])
 
     def update_terms(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, rr: np.ndarray, *,
-                     gate_chi2: float | None = None) -> float:
+                     gate_chi2: float | None = None, bias: tuple[int, np.ndarray] | None = None) -> float:
         """EKF update with a precomputed prediction ``hx`` and Jacobian ``h``. With
         ``gate_chi2``: returns the innovation's squared Mahalanobis distance ``y^T S^-1 y``
-        (inf when S is singular) and updates only when it is at most ``gate_chi2``."""
-        return self.ekf.update_terms(z, hx, h, rr, gate_chi2)
+        (inf when S is singular) and updates only when it is at most ``gate_chi2``.
+        ``bias``: ``(col, D)``, how the measurement moves with the DoA biases from column
+        ``col`` on (see :meth:`track_biases`)."""
+        return self.ekf.update_terms(z, hx, h, rr, gate_chi2, bias)
 
     # ------------------------------------------------------------------ linear pseudo-measurements
-    def update_linear(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray) -> None:
+    def update_linear(self, z: np.ndarray, h: np.ndarray, rr: np.ndarray,
+                      bias: tuple[int, np.ndarray] | None = None) -> None:
         z = np.asarray(z, dtype=float).reshape(-1, 1)
         h = np.asarray(h, dtype=float)
-        self.ekf.update_terms(z, h @ self.ekf.x, h, np.asarray(rr, dtype=float))
+        self.ekf.update_terms(z, h @ self.ekf.x, h, np.asarray(rr, dtype=float), None, bias)
 
     def zero_velocity(self, axes: tuple[int, ...], sigma_m_s: float) -> None:
         """ZUPT on velocity components ``axes`` (0=vx, 1=vy, 2=vz)."""
@@ -299,6 +353,8 @@ class AimFilter:
             p[i, :] *= alpha
             p[:, i] *= alpha
             p[i, i] += (1.0 - alpha * alpha) * sigma_m_s**2
+            if self.ekf.bias_sens is not None:
+                self.ekf.bias_sens[i, :] *= alpha
 
     def speed(self, speed_m_s: float, sigma_m_s: float) -> None:
         """Horizontal speed |v_xy| (acoustic, eq. 3 integrated): h = |v_xy|,
@@ -324,6 +380,7 @@ class AimFilter:
             self.ekf.P[:, i] = 0.0
             self.ekf.P[i, i] = 100.0
             self.level_init[k] = True
+            self._forget_sensitivity(i)
             return True
         h = np.zeros((1, self.n))
         h[0, :3] = -20.0 / math.log(10.0) * d / r**2
@@ -333,10 +390,13 @@ class AimFilter:
         rr = np.array([[sigma_db**2]])
         return self.ekf.update_terms(z, hx, h, rr, gate_chi2) <= gate_chi2
 
-    def altitude(self, z_m: float, sigma_m: float) -> None:
+    def altitude(self, z_m: float, sigma_m: float, *, bias_row: np.ndarray | None = None) -> None:
+        """A measured height. ``bias_row``: its sensitivity to the DoA biases (a height the
+        filter itself held, :meth:`track_biases`), none for telemetry."""
         h = np.zeros((1, self.n))
         h[0, 2] = 1.0
-        self.update_linear(np.array([z_m]), h, np.array([[sigma_m**2]]))
+        bias = None if bias_row is None else (0, np.asarray(bias_row, dtype=float).reshape(1, -1))
+        self.update_linear(np.array([z_m]), h, np.array([[sigma_m**2]]), bias)
 
     def set_kinematics(self, p_m: np.ndarray, v_m_s: np.ndarray, cov_p: np.ndarray, cov_v: np.ndarray) -> None:
         """Replace position and velocity (a jump), with these covariances and no correlation
@@ -348,6 +408,7 @@ class AimFilter:
         pp[:, :6] = 0.0
         pp[0:3, 0:3] = cov_p
         pp[3:6, 3:6] = cov_v
+        self._forget_sensitivity(slice(0, 6))
 
     def position_fix(self, p_m: np.ndarray, cov_m2: np.ndarray) -> None:
         h = np.zeros((3, self.n))

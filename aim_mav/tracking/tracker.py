@@ -96,7 +96,7 @@ import numpy as np
 
 from aim_mav.config import ArrayPlacement, DroneProfile
 from aim_mav.records import Estimate, Motion, Observation, TrackStatus
-from aim_mav.tracking.aim_filter import AimFilter
+from aim_mav.tracking.aim_filter import AZIMUTH_BIAS_JACOBIAN, AimFilter, doa_bias_jacobian
 from aim_mav.tracking.doa_window import DoaHistory, DoaWindowStats
 from aim_mav.tracking.dynamics import (
     SpeedIntegrator, ThrustCalibration, YawIntegrator, family_split, sum_f2_hz2, vertical_accel_m_s2,
@@ -253,6 +253,11 @@ class TrackerConfig:
         (7.0, 0.8), (11.5, 0.8), (15.0, 0.5), (20.0, 0.3))
     consider_height_m: float = 0.12        # ... a held height off by this sigma (no altitude aid), and ...
     consider_az_bias_deg: float = 0.25     # ... an azimuth bias of this sigma, across the range
+    # ... and at a site of several arrays: each array's DoA biases (deg, by the estimate's
+    # elevation from that array, interpolated, held beyond the ends; () = none), carried into
+    # the position through the filter's own gains (AimFilter.track_biases)
+    consider_doa_az_bias_deg: tuple[tuple[float, float], ...] = ((9.5, 0.7), (13.0, 0.25))
+    consider_doa_el_bias_deg: tuple[tuple[float, float], ...] = ((6.0, 2.0), (13.0, 1.6), (17.5, 0.4))
     hold_release_accel_m_s2: float = 0.3   # |acoustic a_z| above this releases the hold
     hold_release_level_db: float = 0.8     # |running level innovation| above this releases it (0: off)
     hold_level_rate: float = 0.05          # ... its running-mean rate per window
@@ -454,7 +459,10 @@ class Tracker:
         self._route_cand = -1
         self._el_bias = _el_table(config.el_bias_table_deg, "el_bias_table_deg", min_rows=2)
         self._el_consider = _el_table(config.consider_el_bias_deg, "consider_el_bias_deg", min_rows=1)
+        self._doa_bias_tables = (_el_table(config.consider_doa_az_bias_deg, "consider_doa_az_bias_deg", min_rows=1),
+                                 _el_table(config.consider_doa_el_bias_deg, "consider_doa_el_bias_deg", min_rows=1))
         self._z_hold: float | None = None
+        self._z_hold_sens: np.ndarray | None = None   # d z_hold / d b (AimFilter.track_biases)
         self._route_normals: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, float]] = {}
         # (segment, array id) -> azimuth, elevation and cos(elevation) of 41 points along the
         # segment seen from the array (fixed geometry: computed once, see _route_segment_from_bearings)
@@ -971,11 +979,22 @@ class Tracker:
             self._paper = PaperFilter(p, cov, t_e, self.drone, self.cfg,
                                       poses=[st.pose for st in self.arrays.values()])
         else:
-            self._filter = AimFilter(x0, p0, t_e, n_level=self._n_level, mirror=self.cfg.ceiling_model)
+            self._filter = self._new_filter(x0, p0, t_e)
         self._lost = False
         self._lines.clear()
         self._z_hold = float(p[2]) if source != "takeoff aid" else None
+        self._z_hold_sens = None
         self._hold_quiet = 0
+
+    def _new_filter(self, x0: np.ndarray, p0: np.ndarray, t_e: float) -> AimFilter:
+        f = AimFilter(x0, p0, t_e, n_level=self._n_level, mirror=self.cfg.ceiling_model)
+        if len(self.arrays) > 1:     # the reported covariance's DoA-bias terms (_reported_cov)
+            f.track_biases(2 * len(self.arrays))
+        return f
+
+    def _bias_columns(self, st: _ArrayState) -> int:
+        """The first of the array's two DoA-bias columns (azimuth, elevation) in d x / d b."""
+        return 2 * self._level_index[st.pose.id]
 
     # ================================================================== aim step
     def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
@@ -1198,7 +1217,8 @@ class Tracker:
                 continue
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
-            nis = f.update_terms(z, hx, h, rr, gate_chi2=cfg.gate_chi2)     # (updates only inside the gate)
+            nis = f.update_terms(z, hx, h, rr, gate_chi2=cfg.gate_chi2,     # (updates only inside the gate)
+                                 bias=(self._bias_columns(st), doa_bias_jacobian(u)))
             nis_sum += min(nis, cfg.gate_chi2)
             if nis > cfg.gate_chi2:
                 if count:
@@ -1405,7 +1425,7 @@ class Tracker:
             p0 = np.zeros((6, 6))
             p0[:3, :3] = cov
             p0[3:, 3:] = np.eye(3) * 0.5**2
-            self._filter = AimFilter(x0, p0, f.t_s, n_level=self._n_level, mirror=self.cfg.ceiling_model)
+            self._filter = self._new_filter(x0, p0, f.t_s)
             if f.mirror_z is not None:
                 self._filter.init_mirror(f.mirror_z, math.sqrt(f.P[f.i_mirror, f.i_mirror]))
             self._resets += 1
@@ -1599,7 +1619,8 @@ class Tracker:
 
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
-        return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2) <= self.cfg.az_gate_chi2
+        return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2,
+                              bias=(self._bias_columns(st), AZIMUTH_BIAS_JACOBIAN)) <= self.cfg.az_gate_chi2
 
     def _unit_azimuth_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, dt_i: float, sigma_rad: float) -> bool:
         """:meth:`_azimuth_update` with the azimuth of the array-frame DoA unit vector ``u``."""
@@ -1638,8 +1659,11 @@ class Tracker:
                 self._hold_quiet += 1
                 if self._z_hold is None and self._hold_quiet >= cfg.height_hold_settle:
                     self._z_hold = float(f.position[2])
+                    # the height held is the filter's, biases and all (_reported_cov)
+                    sens = f.bias_sensitivity
+                    self._z_hold_sens = None if sens is None else sens[2].copy()
         if self._z_hold is not None:
-            f.altitude(self._z_hold, cfg.height_hold_sigma_m)
+            f.altitude(self._z_hold, cfg.height_hold_sigma_m, bias_row=self._z_hold_sens)
 
     def _segment_normal(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """:func:`_route_normal` of the current segment alone, its normals cached; and whether
@@ -1991,8 +2015,10 @@ class Tracker:
         68 -> 84 %).
         """
         out = np.array(cov, dtype=float, copy=True)
-        if self.mode != "aim" or len(self.arrays) != 1:
+        if self.mode != "aim":
             return out
+        if len(self.arrays) > 1:
+            return self._with_doa_biases(out, p)
         cfg = self.cfg
         st = next(iter(self.arrays.values()))
         rel = np.asarray(p, dtype=float) - st.pose.centre_m
@@ -2011,13 +2037,37 @@ class Tracker:
             radial = np.array([rel[0] / r_h, rel[1] / r_h, 0.0])
             if self._el_consider is not None:
                 el = math.atan2(abs(float(rel[2])), r_h)
-                xp, fp = self._el_consider
-                sigma_deg = _interp_scalar(min(max(math.degrees(el), xp[0]), xp[-1]), xp, fp)   # ends held
+                sigma_deg = _interp_held(math.degrees(el), self._el_consider)
                 consider(r_h * math.radians(sigma_deg) / max(math.sin(el) * math.cos(el), 0.05), radial)
             if cfg.consider_az_bias_deg > 0:
                 consider(r_h * math.radians(cfg.consider_az_bias_deg), np.array([-radial[1], radial[0], 0.0]))
         if cfg.consider_height_m > 0 and not math.isfinite(self.aids.altitude_at(t_e)):
             out[2, 2] += cfg.consider_height_m**2   # (a route's pull does not hold a height off)
+        return out
+
+    def _with_doa_biases(self, out: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """``out`` plus ``S B S^T`` of the position: at a site of several arrays, each array's
+        slowly varying DoA bias (its reflections: after the bias table, the 1-s median DoA
+        error of the warehouse tuning renders is 1.6-2.2 deg of elevation below 15 deg, 0.4
+        above, and 0.5-0.8 deg of azimuth below 11 deg, 0.2-0.3 above) moves the track as far
+        as that array's bearings decide it, which the filter's own gains say
+        (``S = d x / d b``, :meth:`AimFilter.track_biases`): a hover four arrays agree on
+        moves little, a leg one array hears along its ray a lot."""
+        f = self._filter
+        sens = None if f is None else f.bias_sensitivity
+        az_tab, el_tab = self._doa_bias_tables
+        if sens is None or (az_tab is None and el_tab is None):
+            return out
+        var = np.zeros(sens.shape[1])
+        for st in self.arrays.values():
+            d = st.pose.rotation.T @ (np.asarray(p, dtype=float) - st.pose.centre_m)
+            el = math.degrees(math.atan2(abs(float(d[2])), math.hypot(float(d[0]), float(d[1]))))
+            k = self._bias_columns(st)
+            for j, tab in enumerate((az_tab, el_tab)):
+                if tab is not None:
+                    var[k + j] = math.radians(_interp_held(el, tab)) ** 2
+        s_p = sens[:3]
+        out[:3, :3] += (s_p * var) @ s_p.T
         return out
 
     def _estimate(self, t_e: float, p: np.ndarray, v: np.ndarray, cov: np.ndarray, motion: Motion, per,
@@ -2070,6 +2120,12 @@ def _el_table(rows, name: str, *, min_rows: int) -> tuple[list[float], list[floa
         raise TrackingError(f"TrackerConfig.{name}: expected at least {min_rows} (el_deg, value_deg) pairs with "
                             f"increasing el_deg, got {rows!r}")
     return tab[:, 0].tolist(), tab[:, 1].tolist()
+
+
+def _interp_held(x: float, table: tuple[list[float], list[float]]) -> float:
+    """A table (:func:`_el_table`) at x, linearly interpolated, its end values held beyond its knots."""
+    xp, fp = table
+    return _interp_scalar(min(max(x, xp[0]), xp[-1]), xp, fp)
 
 
 def _interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:

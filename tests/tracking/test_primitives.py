@@ -344,3 +344,38 @@ def test_filterpy_is_imported_without_scipy_stats_and_stays_whole():
         "assert EKF.logpdf(x, m, c) == filterpy.stats.logpdf(x, m, c)\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_bias_sensitivity_is_what_a_doa_bias_does_to_the_estimate():
+    """``d x / d b`` (AimFilter.track_biases), carried through predictions, bearing updates
+    and a zero-velocity update, equals the difference a small steady bias of one array's
+    azimuth or elevation makes to the estimate itself (to the bias squared)."""
+    from aim_mav.tracking.aim_filter import AimFilter, doa_bias_jacobian
+    from aim_mav.tracking.geometry import unit_from_az_el
+
+    drone = np.array([4.0, 6.0, 1.5])
+    arrays = [(np.array([0.0, 0.0, 0.05]), np.eye(3)), (np.array([12.0, 1.0, 0.05]), np.eye(3))]
+
+    def hover(bias_rad: np.ndarray) -> AimFilter:
+        f = AimFilter(np.r_[drone + [0.8, -0.5, 0.3], 0.0, 0.0, 0.0], np.eye(6), 0.0)
+        f.track_biases(4)
+        for w in range(1, 61):
+            f.predict(0.05 * w, q_h=0.1, q_v=0.1, q_level=0.0)
+            for k, (c, rot) in enumerate(arrays):
+                d = drone - c
+                az = math.atan2(d[1], d[0]) + bias_rad[2 * k]
+                el = math.atan2(d[2], math.hypot(d[0], d[1])) + bias_rad[2 * k + 1]
+                u = unit_from_az_el(az, el)
+                z, hx, h, rr = f.bearing_terms(c, rot, u, 0.0, 0.01)
+                f.update_terms(z, hx, h, rr, bias=(2 * k, doa_bias_jacobian(u)))
+            f.zero_velocity((0, 1, 2), 0.05)
+        return f
+
+    plain = hover(np.zeros(4))
+    s = plain.bias_sensitivity[:3]
+    assert np.abs(s).max() > 1.0        # metres per radian: the biases do move this hover
+    for col in range(4):
+        b = np.zeros(4)
+        b[col] = math.radians(0.2)
+        moved = hover(b).position - plain.position
+        assert np.allclose(moved, s[:, col] * b[col], atol=0.02 * np.linalg.norm(moved) + 1e-4), (col, moved, s[:, col] * b[col])

@@ -505,13 +505,13 @@ def test_an_array_heard_only_now_and_then_lends_only_its_azimuth(square_four_arr
 _NO_CONSIDER = {"consider_el_bias_deg": (), "consider_height_m": 0.0, "consider_az_bias_deg": 0.0}
 
 
-def _biased_doa(run: SynthRun, *, el_deg: float = 0.0, az_deg: float = 0.0) -> None:
-    """Add a steady bias to every DoA of ``run`` (in place)."""
+def _biased_doa(run: SynthRun, *, el_deg: float = 0.0, az_deg: float = 0.0, array: int = 0) -> None:
+    """Add a steady bias to every DoA of ``run``'s array number ``array`` (in place)."""
     for obs in run.windows:
-        if obs[0].doa is not None:
-            obs[0] = dataclasses.replace(obs[0], doa=dataclasses.replace(
-                obs[0].doa, elevation_rad=obs[0].doa.elevation_rad + math.radians(el_deg),
-                azimuth_rad=obs[0].doa.azimuth_rad + math.radians(az_deg)))
+        if obs[array].doa is not None:
+            obs[array] = dataclasses.replace(obs[array], doa=dataclasses.replace(
+                obs[array].doa, elevation_rad=obs[array].doa.elevation_rad + math.radians(el_deg),
+                azimuth_rad=obs[array].doa.azimuth_rad + math.radians(az_deg)))
 
 
 def _reported(run: SynthRun, aids: Aids, **config) -> list:
@@ -562,6 +562,30 @@ def test_along_a_route_the_doa_biases_count_only_along_the_segment():
     assert np.all(added[leg, 0, 0] > 0.01)                                   # along x
     assert np.allclose(added[leg, 1, 1], 0.0, atol=1e-9)                     # across: y
     assert np.allclose(added[leg, 2, 2], 0.12**2, atol=1e-9)                 # the held height's
+
+
+def test_several_arrays_report_their_doa_biases_as_far_as_their_bearings_decide_the_track():
+    """Two arrays 7-25 m from a 10 m square, each DoA with a steady bias (what reflections
+    leave near the horizon: 0.5 / -0.4 deg of azimuth, 1.5 / -1.2 deg of elevation): the
+    filter takes 20 bearings a second from each as independent, and the height it holds
+    as exact, so its covariance covered the error in 5 % of the windows (seed 11; 3-5 % on
+    seeds 11-13). The reported covariance adds each array's biases through the filter's own
+    gains, the held height's included (``consider_doa_az_bias_deg``,
+    ``consider_doa_el_bias_deg``): 99 % (98-100 %). The track itself is the same."""
+    truth = square_flight(10.0, start=(1.0, 1.0, 0.3), descend=False)
+    run = synthesize(truth, [placement("a1", (-5.0, -5.0, 0.05)), placement("a2", (17.0, 17.0, 0.05))],
+                     np.random.default_rng(SEED_BIASED_PAIR))
+    _biased_doa(run, az_deg=0.5, el_deg=1.5, array=0)
+    _biased_doa(run, az_deg=-0.4, el_deg=-1.2, array=1)
+    aids = Aids(takeoff_m=(1.0, 1.0, 0.3))
+    plain = _reported(run, aids, consider_doa_az_bias_deg=(), consider_doa_el_bias_deg=())
+    honest = _reported(run, aids)
+    assert [e.position_m for e in plain] == [e.position_m for e in honest]
+    covered = _covered(run, plain), _covered(run, honest)
+    assert covered[0] < 0.5 and covered[1] > 0.9, covered
+
+
+SEED_BIASED_PAIR = 11
 
 
 @pytest.mark.parametrize("table", [((10.0, 1.0), (5.0, 0.5)), ((10.0, 1.0), (12.0,)), (("a", 1.0),), ((10.0, math.nan),)])
