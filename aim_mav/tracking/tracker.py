@@ -221,7 +221,12 @@ class TrackerConfig:
     sporadic_az_only: bool = True          # ... and so does an array heard too rarely for DoA window stats
     los_shadow_rate: float = 0.1           # per-window rate of the source level's running mean
     los_shadow_ref_s: float = 5.0          # ... the LoS reference: a slower mean (10x slower in shadow)
-    los_shadow_warmup: int = 40            # windows of level before the test reads anything
+    los_shadow_warmup: int = 40            # windows of level before the test reads anything ...
+    # ... unless the reference came from the other arrays: an array first heard while others
+    # hear the drone in LoS starts from their source level, and while shadowed so, before its
+    # warm-up, its bearing is set aside (a path round a rack's end: 3.5-10 dB below the LoS
+    # arrays' source level, which agree within +-2.3 dB, 5-95 %, warehouse tuning renders)
+    los_shadow_peers: bool = True
     los_drop_db: float = 4.0               # one window this far below the LoS reference: not a LoS bearing (0: off) ...
     los_drop_s: float = 2.0                # ... within this long of the last LoS window at that level (a step),
     los_drop_other_s: float = 0.5          # ... while another array had one this recently
@@ -340,7 +345,7 @@ class TrackerSummary:
 class _ArrayState:
     __slots__ = ("pose", "hist", "nlos", "n_seen", "n_los", "rejects", "el_bad", "el_off_run", "last_doa_t",
                  "n_accepted", "el_bad_fast", "weak", "weak_k", "weak_rej", "usable", "lev_n", "lev_fast", "lev_ref",
-                 "lev_ok_t", "lev_dropped")
+                 "lev_ok_t", "lev_dropped", "lev_peer")
 
     def __init__(self, pose: ArrayPose, cfg: TrackerConfig, mode: str, cap: int) -> None:
         self.pose = pose
@@ -363,10 +368,12 @@ class _ArrayState:
         self.lev_ref = 0.0     # a slower mean of that: the LoS reference (dB)
         self.lev_ok_t = -math.inf  # the last LoS window at the reference level (los_drop_db)
         self.lev_dropped = False   # the level fell by los_drop_db and has not come back halfway
+        self.lev_peer = False      # the LoS reference started from the other arrays' (los_shadow_peers)
 
     def shadowed(self, cfg: TrackerConfig) -> bool:
         """The source level is ``los_shadow_db`` below its LoS reference (0: never)."""
-        return 0 < cfg.los_shadow_db < self.lev_ref - self.lev_fast and self.lev_n >= cfg.los_shadow_warmup
+        return (0 < cfg.los_shadow_db < self.lev_ref - self.lev_fast
+                and (self.lev_n >= cfg.los_shadow_warmup or self.lev_peer))
 
 
 class _RunningMedian:
@@ -556,7 +563,7 @@ class Tracker:
             src = None
             if u is not None and self._filter is not None and self._level_tests and math.isfinite(ob.level_db):
                 src = self._source_level_db(self._filter.position, st, ob)
-                self._shadow_sample(st, src, dt)
+                self._shadow_sample(st, src, dt, t_h)
             if u is None and self.cfg.weak_az:
                 self._weak_push(st, t_h, ob)
             inlier = True
@@ -572,7 +579,7 @@ class Tracker:
             # an array whose elevation keeps disagreeing with the direct path's (a reflection
             # or a diffraction dominates) is NLoS too: its azimuth only is used
             nlos = nlos or (self.mode == "aim" and st.el_bad >= 0.5)
-            if src is not None and not nlos and self._level_dropped(st, src, t_h):
+            if src is not None and not nlos and (self._level_dropped(st, src, t_h) or self._peer_shadowed(st)):
                 dropped.append(len(per))
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
@@ -1059,15 +1066,39 @@ class Tracker:
             f = self._filter
         return self._estimate(t_e, f.position, f.velocity, f.P[:6, :6], motion, per, used_los)
 
-    def _shadow_sample(self, st: _ArrayState, src: float, dt: float) -> None:
+    def _peer_source_level(self, t_h: float) -> float | None:
+        """The median running source level of the arrays that hear the drone in LoS at their
+        own reference (warmed up, not shadowed, not NLoS, a DoA within the last 0.5 s); None
+        without any, or with ``los_shadow_peers`` off."""
+        cfg = self.cfg
+        if not cfg.los_shadow_peers:
+            return None
+        peers = [st.lev_fast for st in self.arrays.values()
+                 if st.lev_n >= cfg.los_shadow_warmup and not st.shadowed(cfg) and not st.nlos.nlos
+                 and t_h - st.last_doa_t <= 0.5]
+        return float(np.median(peers)) if peers else None
+
+    def _peer_shadowed(self, st: _ArrayState) -> bool:
+        """Heard first below the other arrays' source level and not yet warmed up: a path round
+        an edge (its DoA points at the edge, its window statistics are steady, and it never had
+        a LoS level of its own to fall from). Its first full bearing had thrown a warehouse
+        track 1.9 m along the aisle another array hears along its ray."""
+        return st.lev_peer and st.lev_n < self.cfg.los_shadow_warmup and st.shadowed(self.cfg)
+
+    def _shadow_sample(self, st: _ArrayState, src: float, dt: float, t_h: float) -> None:
         """One window of the level tests: the source level ``src`` (``level + 20 log10 r`` at
         the filter's range), its running mean, and a slower mean of that (time constant
         ``los_shadow_ref_s``, ten times longer while shadowed: a shadow starts with a step of
         >= 4.8 dB, which the slow mean must not follow; the rotors' own loudness changes in
-        a climb or a turn, which both means follow)."""
+        a climb or a turn, which both means follow). An array's first window starts its
+        reference at the other arrays' LoS source level when there is one
+        (:meth:`_peer_source_level`): heard first round an edge, it is shadowed from then on."""
         cfg = self.cfg
         if st.lev_n == 0:
             st.lev_fast = st.lev_ref = src
+            peer_db = self._peer_source_level(t_h)
+            if peer_db is not None:
+                st.lev_ref, st.lev_peer = peer_db, True
         st.lev_n += 1
         st.lev_fast += cfg.los_shadow_rate * (src - st.lev_fast)
         tau = cfg.los_shadow_ref_s * (10.0 if st.shadowed(cfg) else 1.0)

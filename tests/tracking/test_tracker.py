@@ -480,6 +480,41 @@ def test_a_shadowed_array_lends_only_its_azimuth(square_four_arrays):
     assert with_rule < 0.7 * without, (with_rule, without)     # measured 0.24 m, 2.56 m without
 
 
+def test_an_array_first_heard_round_an_edge_is_shadowed_by_the_others_level(square_four_arrays):
+    """From 15 to 19.5 s a2 hears the drone in LoS along its leg (its ray runs nearly along
+    it: the position along the leg is weak), a1 and a3 hear nothing, and a4, never heard
+    before, hears it round an edge: a steady DoA at the edge (where the drone will be at 18 s)
+    6 dB below the level a LoS array would hear. a4 has no LoS level of its own to fall from;
+    its reference starts from a2's (``los_shadow_peers``), so it is shadowed from its first
+    window and its bearings are set aside: 0.08 m, 0.53 m when a4's reference starts from its
+    own first level."""
+    run = square_four_arrays
+    a4 = run.arrays[3]
+    edge = run.truth.at(18.0)
+    u = a4.rotation.T @ (edge - np.asarray(a4.position_m, float))
+    u /= np.linalg.norm(u)
+    rng = np.random.default_rng(3)
+
+    def window(obs):
+        out = []
+        for ob in obs:
+            if ob.array_id == "a4" and ob.t_s < 15.0:
+                ob = dataclasses.replace(ob, doa=None)                      # never heard before
+            elif ob.array_id == "a4" and ob.t_s < 19.5 and ob.doa is not None:
+                doa = dataclasses.replace(ob.doa, azimuth_rad=math.atan2(u[1], u[0]) + rng.normal(0.0, 0.005),
+                                          elevation_rad=math.asin(u[2]) + rng.normal(0.0, 0.005))
+                ob = dataclasses.replace(ob, doa=doa, level_db=ob.level_db - 6.0)
+            elif ob.array_id in ("a1", "a3") and 15.0 <= ob.t_s < 19.5:
+                ob = dataclasses.replace(ob, doa=None)
+            out.append(ob)
+        return out
+
+    windows = [window(obs) for obs in run.windows]
+    with_peers = _mean_error_16_to_19_5_s(run, windows)
+    without = _mean_error_16_to_19_5_s(run, windows, los_shadow_peers=False)
+    assert with_peers < 0.5 * without, (with_peers, without)     # measured 0.08 m, 0.53 m without
+
+
 def test_an_array_heard_only_now_and_then_lends_only_its_azimuth(square_four_arrays):
     """Four arrays; from 15 to 19.5 s a1 hears the drone in every window, a3 and a4 hear no
     DoA, and a2 hears it in one window of five (too few DoAs for its window statistics: the
