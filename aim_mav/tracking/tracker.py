@@ -14,8 +14,8 @@ Pipeline of one :meth:`Tracker.update` (DESIGN.md "Tracker", paper Sec. 4-5):
 4. the first fix (see below), then the filter: ``mode="aim"`` (default,
    :class:`~aim_mav.tracking.aim_filter.AimFilter`) or ``mode="paper"`` (Algorithm 1,
    :class:`~aim_mav.tracking.paper_filter.PaperFilter`);
-5. an :class:`~aim_mav.records.Estimate` (its covariance, at a site of one array, with the
-   slow errors the filter does not estimate: :meth:`Tracker._reported_cov`) stamped at *emission* time
+5. an :class:`~aim_mav.records.Estimate` (its covariance with the slow errors the filter
+   does not estimate, the DoA biases: :meth:`Tracker._reported_cov`) stamped at *emission* time
    ``t_e = t_h - r / c`` with r the range from the estimate to the nearest array heard in
    this update (other arrays' bearings are applied at their own emission times through the
    velocity term of the bearing Jacobian).
@@ -2020,9 +2020,10 @@ class Tracker:
 
     # ================================================================== output
     def _reported_cov(self, t_e: float, p: np.ndarray, cov: np.ndarray) -> np.ndarray:
-        """The covariance to report: the filter's, plus, at a site of one array in the
-        default mode, the errors it takes as noise but that are slow biases (a consider
-        covariance; the track itself does not change).
+        """The covariance to report: the filter's, plus, in the default mode, the errors it
+        takes as noise but that are slow biases (a consider covariance; the track itself does
+        not change). At a site of several arrays: each array's DoA biases through the
+        filter's own gains (:meth:`_with_doa_biases`). At a site of one array, in closed form:
 
         * The elevation bias left after ``el_bias_table_deg`` (the ceiling's reflection
           depends on where the drone is): ``consider_el_bias_deg`` (by elevation) moves the
