@@ -1003,6 +1003,14 @@ class Tracker:
         """The first of the array's two DoA-bias columns (azimuth, elevation) in d x / d b."""
         return 2 * self._level_index[st.pose.id]
 
+    def _doa_bias(self, f: AimFilter, st: _ArrayState, u: np.ndarray | None) -> tuple[int, np.ndarray] | None:
+        """How an update with this array's DoA moves with its biases, for ``f``'s d x / d b:
+        a bearing at the array-frame unit vector ``u``, or (``u`` None) an azimuth alone. None
+        where the filter does not carry the biases (one array: nothing computed)."""
+        if f.bias_sensitivity is None:
+            return None
+        return self._bias_columns(st), (AZIMUTH_BIAS_JACOBIAN if u is None else doa_bias_jacobian(u))
+
     # ================================================================== aim step
     def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
         ranges = {st.pose.id: _norm3(p - st.pose.centre_m) for st, *_ in per}
@@ -1249,7 +1257,7 @@ class Tracker:
             z, hx, h, rr = f.bearing_terms(st.pose.centre_m, st.pose.rotation, u, dt_i,
                                            self._sigma_xy(ob.doa.quality))
             nis = f.update_terms(z, hx, h, rr, gate_chi2=cfg.gate_chi2,     # (updates only inside the gate)
-                                 bias=(self._bias_columns(st), doa_bias_jacobian(u)))
+                                 bias=self._doa_bias(f, st, u))
             nis_sum += min(nis, cfg.gate_chi2)
             if nis > cfg.gate_chi2:
                 if count:
@@ -1651,7 +1659,7 @@ class Tracker:
     def _azimuth_update(self, f: AimFilter, st: _ArrayState, az_rad: float, dt_i: float, sigma_rad: float) -> bool:
         z, hx, h, rr = f.azimuth_terms(st.pose.centre_m, st.pose.rotation, az_rad, dt_i, sigma_rad)
         return f.update_terms(z, hx, h, rr, gate_chi2=self.cfg.az_gate_chi2,
-                              bias=(self._bias_columns(st), AZIMUTH_BIAS_JACOBIAN)) <= self.cfg.az_gate_chi2
+                              bias=self._doa_bias(f, st, None)) <= self.cfg.az_gate_chi2
 
     def _unit_azimuth_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, dt_i: float, sigma_rad: float) -> bool:
         """:meth:`_azimuth_update` with the azimuth of the array-frame DoA unit vector ``u``."""
