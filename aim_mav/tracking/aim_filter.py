@@ -59,7 +59,7 @@ import scipy.linalg
 
 from aim_mav.tracking._filterpy import ExtendedKalmanFilter  # filterpy's, without scipy.stats
 
-__all__ = ["AZIMUTH_BIAS_JACOBIAN", "AimFilter", "doa_bias_jacobian"]
+__all__ = ["AimFilter", "doa_bias_jacobian"]
 
 
 _DIRECT = np.ones(3)                    # the drone itself
@@ -67,12 +67,16 @@ _EYE3 = np.eye(3)
 _MIRROR = np.array([1.0, 1.0, -1.0])    # its image in a horizontal mirror
 
 
-AZIMUTH_BIAS_JACOBIAN = np.array([[1.0, 0.0]])      # an azimuth measurement moves with the azimuth bias alone
+_AZIMUTH_BIAS = np.array([[1.0, 0.0]])      # an azimuth moves with the azimuth bias alone
 
 
-def doa_bias_jacobian(u_array: np.ndarray) -> np.ndarray:
-    """``d u_xy / d (azimuth, elevation)`` at the array-frame unit vector ``u_array`` [2 x 2]:
-    how a bearing measurement (:meth:`AimFilter.bearing_terms`) moves with the DoA's biases."""
+def doa_bias_jacobian(u_array: np.ndarray | None) -> np.ndarray:
+    """How a measurement moves with the DoA's (azimuth, elevation) biases: for a bearing
+    (:meth:`AimFilter.bearing_terms`) ``d u_xy / d (az, el)`` at the array-frame unit vector
+    ``u_array`` [2 x 2]; for an azimuth alone (``u_array`` None, :meth:`AimFilter.azimuth_terms`)
+    ``[1, 0]`` [1 x 2]."""
+    if u_array is None:
+        return _AZIMUTH_BIAS
     ce = math.hypot(float(u_array[0]), float(u_array[1]))
     se = float(u_array[2])
     ca, sa = (float(u_array[0]) / ce, float(u_array[1]) / ce) if ce > 1e-9 else (1.0, 0.0)

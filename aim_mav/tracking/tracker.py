@@ -96,7 +96,7 @@ import numpy as np
 
 from aim_mav.config import ArrayPlacement, DroneProfile
 from aim_mav.records import Estimate, Motion, Observation, TrackStatus
-from aim_mav.tracking.aim_filter import AZIMUTH_BIAS_JACOBIAN, AimFilter, doa_bias_jacobian
+from aim_mav.tracking.aim_filter import AimFilter, doa_bias_jacobian
 from aim_mav.tracking.doa_window import DoaHistory, DoaWindowStats
 from aim_mav.tracking.dynamics import (
     SpeedIntegrator, ThrustCalibration, YawIntegrator, family_split, sum_f2_hz2, vertical_accel_m_s2,
@@ -579,7 +579,7 @@ class Tracker:
             # an array whose elevation keeps disagreeing with the direct path's (a reflection
             # or a diffraction dominates) is NLoS too: its azimuth only is used
             nlos = nlos or (self.mode == "aim" and st.el_bad >= 0.5)
-            if src is not None and not nlos and (self._level_dropped(st, src, t_h) or self._peer_shadowed(st)):
+            if src is not None and not nlos and self._level_dropped(st, src, t_h):
                 dropped.append(len(per))
             if u is not None and stats_n is not None and not nlos:
                 st.n_los += 1
@@ -1009,7 +1009,7 @@ class Tracker:
         where the filter does not carry the biases (one array: nothing computed)."""
         if f.bias_sensitivity is None:
             return None
-        return self._bias_columns(st), (AZIMUTH_BIAS_JACOBIAN if u is None else doa_bias_jacobian(u))
+        return self._bias_columns(st), doa_bias_jacobian(u)
 
     # ================================================================== aim step
     def _emission_epoch(self, t_h: float, p: np.ndarray, per) -> tuple[float, dict[str, float]]:
@@ -1086,13 +1086,6 @@ class Tracker:
                  and t_h - st.last_doa_t <= 0.5]
         return float(np.median(peers)) if peers else None
 
-    def _peer_shadowed(self, st: _ArrayState) -> bool:
-        """Heard first below the other arrays' source level and not yet warmed up: a path round
-        an edge (its DoA points at the edge, its window statistics are steady, and it never had
-        a LoS level of its own to fall from). Its first full bearing had thrown a warehouse
-        track 1.9 m along the aisle another array hears along its ray."""
-        return st.lev_peer and st.lev_n < self.cfg.los_shadow_warmup and st.shadowed(self.cfg)
-
     def _shadow_sample(self, st: _ArrayState, src: float, dt: float, t_h: float) -> None:
         """One window of the level tests: the source level ``src`` (``level + 20 log10 r`` at
         the filter's range), its running mean, and a slower mean of that (time constant
@@ -1121,9 +1114,17 @@ class Tracker:
         toward the edge. A step: the state holds for ``los_drop_s`` at most after the last
         window at the reference level, and until the level is back within half of the fall
         (one window's scatter must not let an edge bearing through). What the caller does
-        with it: see :meth:`update` (only while another array is heard at its level)."""
+        with it: see :meth:`update` (only while another array is heard at its level).
+
+        Before its own warm-up an array has no LoS level to fall from; heard first below the
+        other arrays' source level (its reference started from theirs, ``los_shadow_peers``),
+        it counts as dropped while shadowed: a path round an edge, its DoA at the edge and
+        steady (its first full bearing had thrown a warehouse track 1.9 m along the aisle
+        another array hears along its ray)."""
         cfg = self.cfg
-        if cfg.los_drop_db <= 0 or st.lev_n < cfg.los_shadow_warmup:
+        if st.lev_n < cfg.los_shadow_warmup:
+            return st.lev_peer and st.shadowed(cfg)
+        if cfg.los_drop_db <= 0:
             return False
         drop = st.lev_ref - src
         recent = t_h - st.lev_ok_t <= cfg.los_drop_s
@@ -2100,7 +2101,7 @@ class Tracker:
             return out
         var = np.zeros(sens.shape[1])
         for st in self.arrays.values():
-            d = st.pose.rotation.T @ (np.asarray(p, dtype=float) - st.pose.centre_m)
+            d = st.pose.to_array(np.asarray(p, dtype=float) - st.pose.centre_m)
             el = math.degrees(math.atan2(abs(float(d[2])), math.hypot(float(d[0]), float(d[1]))))
             k = self._bias_columns(st)
             for j, tab in enumerate((az_tab, el_tab)):
