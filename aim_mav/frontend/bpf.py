@@ -491,6 +491,11 @@ class BpfAnalyzer:
         self._buf = np.zeros(0, np.float32)
         self._prev = None
 
+    @property
+    def previous_hz(self) -> float | None:
+        """The last window's BPF (None: none lately)."""
+        return self._prev
+
     def update(self, mono: np.ndarray) -> BpfEstimate:
         """Append ``mono`` (one hop or frame of samples) and estimate over the frequency window."""
         mono = np.asarray(mono)

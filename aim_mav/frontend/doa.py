@@ -106,7 +106,9 @@ class DoaConfig:
     n_fft / stride stays far above the +-13-sample delays).
     ``echo_cancel``: how many discrete echoes per microphone :class:`EchoCanceller`
     removes before the spectra (0: off); ``echo_lag_s``: the echo delays searched (after
-    the direct sound); ``echo_smooth_bins``: the spectral-envelope width of its whitening.
+    the direct sound); ``echo_smooth_bins``: the spectral-envelope width of its whitening;
+    ``echo_skip_bpf``: leave the rotors' period out of the echo search (see
+    :class:`EchoCanceller`).
     """
 
     band_hz: tuple[float, float] = (1000.0, 12000.0)
@@ -123,6 +125,7 @@ class DoaConfig:
     echo_cancel: int = 2
     echo_lag_s: tuple[float, float] = (0.002, 0.012)
     echo_smooth_bins: int = 31
+    echo_skip_bpf: bool = False
 
 
 def array_pairs(n_mics: int) -> np.ndarray:
@@ -304,9 +307,8 @@ class EchoCanceller:
     lags near ``T``, far outside the +-13-sample TDoA search, so they do not bias; the echo
     must be removed before the cross-spectra are formed.
 
-    Model per microphone: ``x(t) = s(t) + b s(t - T)`` with ``s`` broadband (the rotor
-    noise is neither periodic nor onset-bearing, so nothing else of it is predictable at
-    lags of milliseconds). Its spectrally whitened autocorrelation ``rho(l)`` (whitening by
+    Model per microphone: ``x(t) = s(t) + b s(t - T)`` with ``s`` broadband and not
+    onset-bearing (but periodic: see below). Its spectrally whitened autocorrelation ``rho(l)`` (whitening by
     a ``smooth_bins`` moving-average envelope of ``|X|^2``, which flattens colour and tones
     but keeps the echo's ripple of period ``1/T``) peaks at ``l = T`` with
     ``rho = b / (1 + b^2)`` (scaled by the overlap ``(n - T) / n`` of a finite frame), so
@@ -324,6 +326,18 @@ class EchoCanceller:
     prediction", IEEE TASLP 18(7)); multi-tap predictors (13 taps around T) measured no
     better on the 18 m hall render and cost 5x more. The first ``T`` samples of a frame
     keep their echo (no earlier audio); the Hann window weighs them little.
+
+    The rotor sound is periodic at the BPF (four rotors' harmonics), and the whitening's
+    envelope (31 bins of 11.7 Hz) is wider than the harmonics' spacing, so the
+    autocorrelation also peaks at ``k fs / BPF`` in every room: in the 18 m hall renders the
+    second "echo" sat at 146 samples (48 kHz / 328 Hz) in most windows, and the ceiling's,
+    which lifts a far drone's elevation, was found in 19 % of the windows 10-13 m out
+    (``tools/echo_lags.py``). Given the period (``period_samples``: the previous window's BPF
+    with ``DoaConfig.echo_skip_bpf``), lags within 2 % plus a main lobe of its multiples are
+    not searched: the ceiling's is then found in 80 % of those windows. Off by default: the
+    tracker's elevation tables and NLoS rules were measured with the ceiling echo mostly left
+    in, and the NLoS square (whose track leans on the ceiling image) and the warehouse got
+    worse with it (README, development notes).
 
     Echoes shorter than ``lag_s[0]`` (the floor under an array on the floor: a few
     samples) are inseparable in time and left alone. The filter acts only on the
@@ -375,7 +389,8 @@ class EchoCanceller:
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
 
-    def __call__(self, x: np.ndarray, *, info: list | None = None, half_rate: bool = False) -> np.ndarray:
+    def __call__(self, x: np.ndarray, *, info: list | None = None, half_rate: bool = False,
+                 period_samples: float | None = None) -> np.ndarray:
         """Echo-cancelled copy of ``x`` [shape=(n_mics, n_samples)] (DC-free input; float32, or ``x`` itself when no echo is found).
 
         ``info``, if given, receives ``(lag_samples, b)`` per microphone for each echo.
@@ -384,6 +399,8 @@ class EchoCanceller:
         of the band below fs / 4, from an inverse transform of half the length; the 2 is
         the sum over half the samples; only a windowed spectrum below fs / 4 should be
         taken of it). ``x`` itself still comes back when no echo is found.
+        ``period_samples``: the rotor sound's period (fs / BPF), if known: lags near its
+        multiples are not searched (see the class docstring).
         """
         if self.n_echo == 0:
             return x
@@ -410,11 +427,17 @@ class EchoCanceller:
         # ones), then every peak's parabola and detection at once [shape=(n_mics, n_echo)]
         ks = []
         search = seg
+        if period_samples is not None and period_samples > 0:
+            search = seg.copy()
+            for j in range(1, int(self.l2 / period_samples) + 1):
+                # the rotors' own period: +-2 % (four rotors, not one tone) and a main lobe
+                c, half = j * period_samples - self.l1, self.exclude + 0.02 * j * period_samples
+                search[:, max(int(c - half), 0):max(int(c + half) + 1, 0)] = -np.inf
         for e in range(self.n_echo):
             k = np.minimum(np.maximum(search.argmax(axis=1), 1), width - 2)
             ks.append(k)
             if e + 1 < self.n_echo:  # the next echo: away from this one's main lobe
-                search = seg.copy() if e == 0 else search
+                search = seg.copy() if search is seg else search
                 cut = self._lobe[None, :] + k[:, None]
                 search[rows, np.minimum(np.maximum(cut, 0), width - 1)] = -np.inf
         k = np.stack(ks, axis=1)
@@ -554,14 +577,17 @@ class DoaEstimator:
         self._spans_all = _spans_plane(self.diff_m)
         self._tables_w_all = np.stack([self.coarse_w, np.broadcast_to(self.fine_mask, self.coarse_w.shape)]).astype(np.complex64)
 
-    def spectra(self, frame: np.ndarray, *, dc_free: bool = False) -> np.ndarray:
+    def spectra(self, frame: np.ndarray, *, dc_free: bool = False, bpf_hz: float | None = None) -> np.ndarray:
         """Hann-windowed spectra of the frame (its mean removed unless ``dc_free``), band bins only [shape=(n_mics, n_bins)].
 
-        A full-length frame is first echo-cancelled (``DoaConfig.echo_cancel``).
+        A full-length frame is first echo-cancelled (``DoaConfig.echo_cancel``); ``bpf_hz``,
+        the drone's latest BPF, keeps the rotors' own period out of the echo search when
+        ``DoaConfig.echo_skip_bpf`` is set.
         """
         x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
         if self.echo is not None and x.shape[1] == self.n_samples:
-            x = self.echo(x, half_rate=self._decimate)
+            period = self.fs / bpf_hz if self.config.echo_skip_bpf and bpf_hz is not None and bpf_hz > 0 else None
+            x = self.echo(x, half_rate=self._decimate, period_samples=period)
             if 2 * x.shape[1] == self.n_samples:  # at half the rate: the same bins, half the work
                 return sfft.rfft(x * self.window_half, self.n_fft // 2, axis=-1)[:, self.bins]
         return sfft.rfft(x.astype(np.float32, copy=False) * self.window, self.n_fft, axis=-1)[:, self.bins]

@@ -118,7 +118,7 @@ class FrontEnd:
             return Observation(t_s, self.array_id, None, None, level_db=level, snr_db=float("nan"), flags=flags)
         doa: DoaEstimate | None = None
         if chk.live.sum() >= 3:
-            doa = self.doa.estimate(self.doa.spectra(x, dc_free=True), live=chk.live)
+            doa = self.doa.estimate(self.doa.spectra(x, dc_free=True, bpf_hz=self.bpf.previous_hz), live=chk.live)
         bpf: BpfEstimate = self.bpf.update(x[chk.reference])
         # level over the BPF frequency window (its spectrum is already there)
         level = band_level_db(None, self.fs, p_ref=self.p_ref, power=self.bpf.last_power, n_samples=self.bpf.last_n,

@@ -113,3 +113,45 @@ def test_half_rate_spectra_equal_the_full_rate_ones(rng):
     assert err[:-4].max() < 2e-4 and err.max() < 5e-3, err[-6:]
     # 44.1 kHz: the 12 kHz band edge is above fs/4, so the full-rate path is used
     assert not DoaEstimator(load_geometry("respeaker_6mic"), sample_rate_hz=44100, speed_of_sound_m_s=C, n_samples=2205)._decimate
+
+
+def test_the_rotors_own_period_is_no_echo(rng):
+    """A drone's sound is periodic at its BPF (four rotors' harmonics; the whitening's
+    envelope is wider than their spacing): its autocorrelation peaks at 1 / BPF and its
+    multiples whatever the room. Told the period, the canceller searches past those lags and
+    finds the real echo; not told, the period takes the slot (the renders' second echo sat at
+    146 samples, 48 kHz / 328 Hz, in most windows of the 18 m hall; the ceiling's went
+    uncancelled)."""
+    fs_bpf, n = 328.0, N + 2000
+    t = np.arange(n) / FS
+    tone = sum(np.cos(2 * np.pi * k * fs_bpf * t + rng.uniform(0, 2 * np.pi)) for k in range(3, 37))
+    s = (0.1 * tone + rng.standard_normal(n))[2000:]
+    lag, b = 391.6, 0.3
+    x = np.stack([s + b * _delayed(s, lag)] * 2)
+    ec = EchoCanceller(sample_rate_hz=FS, n_samples=N, n_echo=1)
+    blind, told = [], []
+    ec(x, info=blind)
+    ec(x, info=told, period_samples=FS / fs_bpf)
+    period = FS / fs_bpf
+    assert np.min(np.abs(blind[0][0][:, None] - period * np.arange(1, 4))) < 3.0, blind   # the period, not the echo
+    np.testing.assert_allclose(told[0][0], lag, atol=0.3)
+    np.testing.assert_allclose(told[0][1], b, atol=0.08)
+
+
+def test_the_front_end_tells_the_canceller_the_last_bpf_only_when_asked(rng):
+    """``DoaConfig.echo_skip_bpf`` passes the previous window's BPF on (off by default: see
+    README, development notes); without a BPF yet nothing is left out."""
+    fs_bpf, n = 328.0, N + 2000
+    t = np.arange(n) / FS
+    tone = sum(np.cos(2 * np.pi * k * fs_bpf * t + rng.uniform(0, 2 * np.pi)) for k in range(3, 37))
+    s = (0.1 * tone + rng.standard_normal(n))[2000:]
+    x = np.stack([s + 0.3 * _delayed(s, 391.6 + m) for m in range(6)]).astype(np.float32)
+    g = load_geometry("respeaker_6mic")
+    spectra = {}
+    for skip in (False, True):
+        est = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=N,
+                           config=DoaConfig(echo_cancel=1, echo_skip_bpf=skip))
+        spectra[skip] = [est.spectra(x, dc_free=True, bpf_hz=b) for b in (None, fs_bpf)]
+    np.testing.assert_array_equal(spectra[False][0], spectra[False][1])   # off: the BPF is not used
+    np.testing.assert_array_equal(spectra[False][0], spectra[True][0])    # on, no BPF yet: the same
+    assert not np.allclose(spectra[True][0], spectra[True][1])            # on: another echo removed
