@@ -5,9 +5,10 @@ elevation (``r_h = dz / tan(el)``); a ceiling image biases it upward. Truth is t
 drone's position at the emission time of the sound heard (``t - r / c``), in the array
 frame; only airborne frames (z > 0.5 m) count.
 
-    python tools/doa_bias.py MANIFEST.yaml [--echo-cancel N ...]
+    python tools/doa_bias.py MANIFEST.yaml [--echo-cancel N ...] [--skip-bpf]
 
-e.g. ``--echo-cancel 2 0`` prints the default and the front end without echo cancellation.
+e.g. ``--echo-cancel 2 0`` prints the default and the front end without echo cancellation;
+``--skip-bpf`` adds each with the rotors' own period left out of the echo search.
 """
 
 from __future__ import annotations
@@ -68,11 +69,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("manifest")
     ap.add_argument("--echo-cancel", type=int, nargs="+", default=[DoaConfig().echo_cancel])
+    ap.add_argument("--skip-bpf", action="store_true",
+                    help="also each with DoaConfig.echo_skip_bpf (the rotors' period not searched for echoes)")
     a = ap.parse_args()
     out = []
     for n in a.echo_cancel:
-        cfg = FrontEndConfig(doa=DoaConfig(echo_cancel=n))
-        out += report(errors(a.manifest, cfg), f"echo_cancel={n}")
+        for skip in sorted({DoaConfig().echo_skip_bpf, DoaConfig().echo_skip_bpf or a.skip_bpf}):
+            cfg = FrontEndConfig(doa=DoaConfig(echo_cancel=n, echo_skip_bpf=skip))
+            out += report(errors(a.manifest, cfg), f"echo_cancel={n}, echo_skip_bpf={skip}")
     print("\n".join(out))
 
 
