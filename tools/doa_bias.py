@@ -74,7 +74,7 @@ def main() -> None:
     a = ap.parse_args()
     out = []
     for n in a.echo_cancel:
-        for skip in sorted({DoaConfig().echo_skip_bpf, DoaConfig().echo_skip_bpf or a.skip_bpf}):
+        for skip in [False, True] if a.skip_bpf else [DoaConfig().echo_skip_bpf]:
             cfg = FrontEndConfig(doa=DoaConfig(echo_cancel=n, echo_skip_bpf=skip))
             out += report(errors(a.manifest, cfg), f"echo_cancel={n}, echo_skip_bpf={skip}")
     print("\n".join(out))

@@ -103,7 +103,7 @@ def main() -> None:
     ap.add_argument("--every", type=int, default=4, help="analyse every n-th window")
     a = ap.parse_args()
     out = []
-    for skip in sorted({DoaConfig().echo_skip_bpf, DoaConfig().echo_skip_bpf or a.skip_bpf}):
+    for skip in [False, True] if a.skip_bpf else [DoaConfig().echo_skip_bpf]:
         out += report(rows(a.manifest, a.ceiling_m, skip, max(a.every, 1)), f"echo_skip_bpf={skip}")
     print("\n".join(out))
 

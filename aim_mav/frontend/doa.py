@@ -431,8 +431,8 @@ class EchoCanceller:
             search = seg.copy()
             for j in range(1, int(self.l2 / period_samples) + 1):
                 # the rotors' own period: +-2 % (four rotors, not one tone) and a main lobe
-                c, half = j * period_samples - self.l1, self.exclude + 0.02 * j * period_samples
-                search[:, max(int(c - half), 0):max(int(c + half) + 1, 0)] = -np.inf
+                mid, half = j * period_samples - self.l1, self.exclude + 0.02 * j * period_samples
+                search[:, max(int(mid - half), 0):max(int(mid + half) + 1, 0)] = -np.inf
         for e in range(self.n_echo):
             k = np.minimum(np.maximum(search.argmax(axis=1), 1), width - 2)
             ks.append(k)

@@ -115,6 +115,13 @@ def test_half_rate_spectra_equal_the_full_rate_ones(rng):
     assert not DoaEstimator(load_geometry("respeaker_6mic"), sample_rate_hz=44100, speed_of_sound_m_s=C, n_samples=2205)._decimate
 
 
+def _rotor_like(rng, bpf_hz: float) -> np.ndarray:
+    """White noise plus harmonics 3-36 of ``bpf_hz`` (random phases), N samples."""
+    t = np.arange(N) / FS
+    tone = sum(np.cos(2 * np.pi * k * bpf_hz * t + rng.uniform(0, 2 * np.pi)) for k in range(3, 37))
+    return 0.1 * tone + rng.standard_normal(N)
+
+
 def test_the_rotors_own_period_is_no_echo(rng):
     """A drone's sound is periodic at its BPF (four rotors' harmonics; the whitening's
     envelope is wider than their spacing): its autocorrelation peaks at 1 / BPF and its
@@ -122,10 +129,8 @@ def test_the_rotors_own_period_is_no_echo(rng):
     finds the real echo; not told, the period takes the slot (the renders' second echo sat at
     146 samples, 48 kHz / 328 Hz, in most windows of the 18 m hall; the ceiling's went
     uncancelled)."""
-    fs_bpf, n = 328.0, N + 2000
-    t = np.arange(n) / FS
-    tone = sum(np.cos(2 * np.pi * k * fs_bpf * t + rng.uniform(0, 2 * np.pi)) for k in range(3, 37))
-    s = (0.1 * tone + rng.standard_normal(n))[2000:]
+    fs_bpf = 328.0
+    s = _rotor_like(rng, fs_bpf)
     lag, b = 391.6, 0.3
     x = np.stack([s + b * _delayed(s, lag)] * 2)
     ec = EchoCanceller(sample_rate_hz=FS, n_samples=N, n_echo=1)
@@ -141,10 +146,8 @@ def test_the_rotors_own_period_is_no_echo(rng):
 def test_the_front_end_tells_the_canceller_the_last_bpf_only_when_asked(rng):
     """``DoaConfig.echo_skip_bpf`` passes the previous window's BPF on (off by default: see
     README, development notes); without a BPF yet nothing is left out."""
-    fs_bpf, n = 328.0, N + 2000
-    t = np.arange(n) / FS
-    tone = sum(np.cos(2 * np.pi * k * fs_bpf * t + rng.uniform(0, 2 * np.pi)) for k in range(3, 37))
-    s = (0.1 * tone + rng.standard_normal(n))[2000:]
+    fs_bpf = 328.0
+    s = _rotor_like(rng, fs_bpf)
     x = np.stack([s + 0.3 * _delayed(s, 391.6 + m) for m in range(6)]).astype(np.float32)
     g = load_geometry("respeaker_6mic")
     spectra = {}
