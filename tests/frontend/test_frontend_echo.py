@@ -143,9 +143,10 @@ def test_the_rotors_own_period_is_no_echo(rng):
     np.testing.assert_allclose(told[0][1], b, atol=0.08)
 
 
-def test_the_front_end_tells_the_canceller_the_last_bpf_only_when_asked(rng):
-    """``DoaConfig.echo_skip_bpf`` passes the previous window's BPF on (off by default: see
-    README, development notes); without a BPF yet nothing is left out."""
+def test_the_spectra_pass_the_bpf_to_the_canceller_only_when_asked(rng):
+    """``DoaConfig.echo_skip_bpf``: :meth:`DoaEstimator.spectra` passes the BPF it is given
+    on to the canceller (off by default: see README, development notes; ``FrontEnd`` gives
+    it the previous window's); without a BPF yet nothing is left out."""
     fs_bpf = 328.0
     s = _rotor_like(rng, fs_bpf)
     x = np.stack([s + 0.3 * _delayed(s, 391.6 + m) for m in range(6)]).astype(np.float32)
