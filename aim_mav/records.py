@@ -20,6 +20,7 @@ __all__ = [
     "TrackStatus",
     "BpfEstimate",
     "DoaEstimate",
+    "EchoArrival",
     "Observation",
     "Estimate",
 ]
@@ -74,12 +75,31 @@ class DoaEstimate:
 
 
 @dataclass(frozen=True)
+class EchoArrival:
+    """One discrete echo of the drone's sound at an array, in one window.
+
+    ``delay_s``: how long after the direct sound it arrives at the array centre;
+    ``unit_xy``: the in-plane part of its arrival direction in the array frame (as
+    ``DoaEstimate.unit_xyz[:2]``: shorter is higher up); ``rms_s``: the rms residual of
+    the microphones' delays about that plane wave; ``strength``: the mean whitened
+    autocorrelation peak over the microphones (``b / (1 + b^2)`` for an echo of amplitude b).
+    """
+
+    delay_s: float
+    unit_xy: tuple[float, float]
+    rms_s: float
+    strength: float
+
+
+@dataclass(frozen=True)
 class Observation:
     """What one array heard in one window.
 
     ``t_s`` is the centre of the window on the recording clock (time of *hearing*;
     the tracker converts to emission time). ``flags`` names defects of the input
     ("nan", "silent", "clipped", "dc_offset", "dead_mic", "short") that lowered its quality.
+    ``echoes``: candidate echoes of the window (``DoaConfig.echo_arrivals``), strongest
+    slot first; most are not the ceiling's, and the tracker tells which is.
     """
 
     t_s: float
@@ -89,6 +109,7 @@ class Observation:
     level_db: float = float("nan")   # band level, dB SPL (pascal input) or dBFS
     snr_db: float = float("nan")
     flags: frozenset[str] = frozenset()
+    echoes: tuple[EchoArrival, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

@@ -69,7 +69,7 @@ from scipy.ndimage import uniform_filter1d
 
 from aim_mav.config import ArrayGeometry
 from aim_mav.errors import AudioFormatError, ConfigError
-from aim_mav.records import DoaEstimate
+from aim_mav.records import DoaEstimate, EchoArrival
 
 __all__ = [
     "DoaConfig",
@@ -108,7 +108,9 @@ class DoaConfig:
     removes before the spectra (0: off); ``echo_lag_s``: the echo delays searched (after
     the direct sound); ``echo_smooth_bins``: the spectral-envelope width of its whitening;
     ``echo_skip_bpf``: leave the rotors' period out of the echo search (see
-    :class:`EchoCanceller`).
+    :class:`EchoCanceller`). ``echo_arrivals``: how many echo delays per window
+    :meth:`DoaEstimator.echo_arrivals` measures (0: none; needs ``echo_cancel``), searched
+    to ``echo_arrival_lag_s``.
     """
 
     band_hz: tuple[float, float] = (1000.0, 12000.0)
@@ -126,6 +128,8 @@ class DoaConfig:
     echo_lag_s: tuple[float, float] = (0.002, 0.012)
     echo_smooth_bins: int = 31
     echo_skip_bpf: bool = False
+    echo_arrivals: int = 2
+    echo_arrival_lag_s: float = 0.020
 
 
 def array_pairs(n_mics: int) -> np.ndarray:
@@ -296,6 +300,12 @@ def gcc_phat(
     return float(lag[0] / sample_rate_hz), float(h[0])
 
 
+# echo_arrivals: the microphones' delays of one echo lie within this many samples of their
+# median (6-mic ReSpeaker: +-4.5 samples per unit of direction difference; measured with 16
+# on the turn tuning renders)
+_ECHO_SPREAD = 16.0
+
+
 class EchoCanceller:
     """Removes the strongest discrete echoes of each microphone (ceiling, near walls).
 
@@ -388,6 +398,7 @@ class EchoCanceller:
         self._lobe = np.arange(-self.exclude, self.exclude + 1)
         self.two_b_over_fs = 2.0 * (min(search_hz[1], 0.45 * self.fs) - search_hz[0]) / self.fs
         self._w = np.zeros((0, len(f)), np.float32)  # the whitened power, zero outside the band
+        self._last: tuple[np.ndarray, np.ndarray, int] | None = None  # the last frame's (r, r0, n)
 
     def __call__(self, x: np.ndarray, *, info: list | None = None, half_rate: bool = False,
                  period_samples: float | None = None) -> np.ndarray:
@@ -419,38 +430,14 @@ class EchoCanceller:
         env = uniform_filter1d(p, self.smooth, axis=1, mode="nearest")
         np.divide(p, np.maximum(env, 1e-30, out=env), out=w_full[:, cols])
         r = sfft.irfft(w_full, self.nf, axis=-1)
-        seg = r[:, self.l1:self.l2]
         r0 = np.maximum(r[:, 0].astype(float), 1e-30)
-        width = seg.shape[1]
-        rows = np.arange(n_mics)[:, None]
-        # the n_echo peak lags first (each search excludes the main lobes of the stronger
-        # ones), then every peak's parabola and detection at once [shape=(n_mics, n_echo)]
-        ks = []
-        search = seg
-        if period_samples is not None and period_samples > 0:
-            search = seg.copy()
-            for j in range(1, int(self.l2 / period_samples) + 1):
-                # the rotors' own period: +-2 % (four rotors, not one tone) and a main lobe
-                mid, half = j * period_samples - self.l1, self.exclude + 0.02 * j * period_samples
-                search[:, max(int(mid - half), 0):max(int(mid + half) + 1, 0)] = -np.inf
-        for e in range(self.n_echo):
-            k = np.minimum(np.maximum(search.argmax(axis=1), 1), width - 2)
-            ks.append(k)
-            if e + 1 < self.n_echo:  # the next echo: away from this one's main lobe
-                search = seg.copy() if search is seg else search
-                cut = self._lobe[None, :] + k[:, None]
-                search[rows, np.minimum(np.maximum(cut, 0), width - 1)] = -np.inf
-        k = np.stack(ks, axis=1)
-        y0, y1, y2 = np.moveaxis(seg[rows[:, :, None], k[:, :, None] + _PM1].astype(float), 2, 0)
-        den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
-        delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
-        lag = self.l1 + k + delta
-        # rho: the peak over the zero-lag value. Detection: without an echo, rho ~ N(0,
-        # 1 / n_eff) with n_eff = 2 B (n - lag) / fs independent samples in the searched
-        # band B; its largest value over the searched lags reaches ~3.5 sigma, so only
-        # rho above detect_sigma counts
+        self._last = (r, r0, n)   # (for last_peaks)
+        # the n_echo peak lags [shape=(n_mics, n_echo)], then every peak's detection at once
+        lag, rho = self._peaks(r[:, self.l1:self.l2], r0, self.n_echo, period_samples)
+        # Detection: without an echo, rho ~ N(0, 1 / n_eff) with n_eff = 2 B (n - lag) / fs
+        # independent samples in the searched band B; its largest value over the searched
+        # lags reaches ~3.5 sigma, so only rho above detect_sigma counts
         overlap = np.maximum(n - lag, 1.0)
-        rho = (y1 - 0.25 * (y0 - y2) * delta) / r0[:, None]
         rho = rho * (rho * np.sqrt(self.two_b_over_fs * overlap) > self.detect_sigma) * (n / overlap)
         rho = np.maximum(rho, 0.0)
         # x = s + sum_i b_i s(t - T_i): r(0) = 1 + sum b^2 =: S and r(T_i) = b_i, so
@@ -475,6 +462,55 @@ class EchoCanceller:
             spec[:, h] = 0.0
             return sfft.irfft(spec[:, : h + 1], 2 * h, axis=-1)[:, : n // 2]
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
+
+
+    def _peaks(self, seg: np.ndarray, r0: np.ndarray, n_peaks: int,
+               period_samples: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """The ``n_peaks`` largest peaks of each row of ``seg`` (the autocorrelation from lag
+        ``l1`` on), each outside a stronger one's main lobe and, given the rotors' period,
+        outside its multiples: (lag in samples, parabola-refined; rho = peak / zero-lag value,
+        not yet corrected for the frame's overlap) [shape=(n_mics, n_peaks)]."""
+        width = seg.shape[1]
+        rows = np.arange(seg.shape[0])[:, None]
+        ks = []
+        search = seg
+        if period_samples is not None and period_samples > 0:
+            search = seg.copy()
+            for j in range(1, int((self.l1 + width) / period_samples) + 1):
+                # the rotors' own period: +-2 % (four rotors, not one tone) and a main lobe
+                mid, half = j * period_samples - self.l1, self.exclude + 0.02 * j * period_samples
+                search[:, max(int(mid - half), 0):max(int(mid + half) + 1, 0)] = -np.inf
+        for e in range(n_peaks):
+            k = np.minimum(np.maximum(search.argmax(axis=1), 1), width - 2)
+            ks.append(k)
+            if e + 1 < n_peaks:  # the next peak: away from this one's main lobe
+                search = seg.copy() if search is seg else search
+                cut = self._lobe[None, :] + k[:, None]
+                search[rows, np.minimum(np.maximum(cut, 0), width - 1)] = -np.inf
+        k = np.stack(ks, axis=1)
+        y0, y1, y2 = np.moveaxis(seg[rows[:, :, None], k[:, :, None] + _PM1].astype(float), 2, 0)
+        den = np.minimum(y0 - 2 * y1 + y2, -1e-30)  # a maximum: den < 0
+        delta = np.minimum(np.maximum(0.5 * (y0 - y2) / den, -0.5), 0.5)
+        return self.l1 + k + delta, (y1 - 0.25 * (y0 - y2) * delta) / r0[:, None]
+
+    def last_peaks(self, n_peaks: int, max_lag_samples: int,
+                   period_samples: float | None) -> tuple[np.ndarray, np.ndarray] | None:
+        """The last frame's ``n_peaks`` strongest autocorrelation peaks per microphone up to
+        ``max_lag_samples`` (at most half the frame), the rotors' period left out, with no
+        detection threshold: (lag in samples, rho corrected for the overlap)
+        [shape=(n_mics, n_peaks)]; None before the first frame. For measuring echo delays
+        (:meth:`DoaEstimator.echo_arrivals`), not for cancelling them: a weak peak that is
+        no echo of the drone's is told by its pattern over the microphones, which a
+        threshold per microphone cannot see. Lags past ``nf - n`` also see the
+        autocorrelation's circular wrap, whose overlap there is under an eighth of a frame."""
+        if self._last is None:
+            return None
+        r, r0, n = self._last
+        hi = min(int(max_lag_samples), n // 2, self.nf - 2)
+        if hi - self.l1 < 3 * self.exclude * n_peaks:
+            return None
+        lag, rho = self._peaks(r[:, self.l1:hi], r0, n_peaks, period_samples)
+        return lag, rho * (n / np.maximum(n - lag, 1.0))
 
 
 class DoaEstimator:
@@ -506,6 +542,10 @@ class DoaEstimator:
         if np.any(self.dist_m < 1e-4):
             raise ConfigError(f"geometry {geometry.name}: two microphones at the same place")
         self.max_lag = self.dist_m / self.c * self.fs
+        # an echo's delay at microphone m (samples): T0 - (w . r_m) fs / c, w the in-plane
+        # difference of its arrival direction and the direct sound's (echo_arrivals)
+        self._echo_design = np.column_stack([np.ones(len(mics)), -mics[:, :2] * self.fs / self.c])
+        self._echo_fresh = False   # the canceller saw the frame of the last spectra()
         pad = 2 * int(np.ceil(self.max_lag.max())) + 4
         self.n_fft = _fft_length(max(config.fft_oversample, 1) * self.n_samples + pad)
         self.window = np.hanning(self.n_samples + 2)[1:-1].astype(np.float32)
@@ -585,12 +625,50 @@ class DoaEstimator:
         ``DoaConfig.echo_skip_bpf`` is set.
         """
         x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
-        if self.echo is not None and x.shape[1] == self.n_samples:
+        self._echo_fresh = self.echo is not None and x.shape[1] == self.n_samples
+        if self._echo_fresh:
             period = self.fs / bpf_hz if self.config.echo_skip_bpf and bpf_hz is not None and bpf_hz > 0 else None
             x = self.echo(x, half_rate=self._decimate, period_samples=period)
             if 2 * x.shape[1] == self.n_samples:  # at half the rate: the same bins, half the work
                 return sfft.rfft(x * self.window_half, self.n_fft // 2, axis=-1)[:, self.bins]
         return sfft.rfft(x.astype(np.float32, copy=False) * self.window, self.n_fft, axis=-1)[:, self.bins]
+
+    def echo_arrivals(self, doa: DoaEstimate, *, live: np.ndarray | None = None,
+                      bpf_hz: float | None = None) -> tuple[EchoArrival, ...]:
+        """The echoes in the frame of the last :meth:`spectra`, up to ``DoaConfig.echo_arrivals``,
+        strongest slot first; () without the echo canceller or for a short frame.
+
+        Each microphone's strongest autocorrelation peaks (``EchoCanceller.last_peaks``, to
+        ``echo_arrival_lag_s``, the rotors' period left out given ``bpf_hz``) are grouped by
+        rank: the microphones whose k-th peak lies within ``_ECHO_SPREAD`` samples of the
+        median k-th make one echo, if at least four do. A plane wave fitted to their delays,
+        ``T0 - (w . r_m) fs / c``, gives the delay at the centre and, with the direct
+        sound's direction, the echo's: ``u_xy + w``. Peaks of noise do not line up as a
+        plane wave (``rms_s``); the ceiling's echo comes from the drone's azimuth and from
+        higher up, which is how the tracker knows it.
+        """
+        k = self.config.echo_arrivals
+        if k <= 0 or not self._echo_fresh:
+            return ()
+        period = self.fs / bpf_hz if bpf_hz is not None and bpf_hz > 0 else None
+        peaks = self.echo.last_peaks(k, int(round(self.config.echo_arrival_lag_s * self.fs)), period)
+        if peaks is None:
+            return ()
+        lags, rhos = peaks
+        on = np.ones(lags.shape[0], bool) if live is None else np.asarray(live, bool)
+        u = doa.unit_xyz
+        out = []
+        for e in range(k):
+            lag = lags[:, e]
+            ok = on & (np.abs(lag - np.median(lag[on])) < _ECHO_SPREAD)
+            if ok.sum() < 4:
+                continue
+            a = self._echo_design[ok]
+            sol, *_ = np.linalg.lstsq(a, lag[ok], rcond=None)
+            rms = math.sqrt(float(np.mean(np.square(a @ sol - lag[ok]))))
+            out.append(EchoArrival(float(sol[0]) / self.fs, (float(u[0] + sol[1]), float(u[1] + sol[2])),
+                                   rms / self.fs, float(np.mean(rhos[ok, e]))))
+        return tuple(out)
 
     def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
         """DoA from band spectra (:meth:`spectra`); ``live`` masks microphones to ignore.

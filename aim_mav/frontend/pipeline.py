@@ -30,7 +30,7 @@ from aim_mav.frontend.bpf import BpfAnalyzer, BpfConfig
 from aim_mav.frontend.doa import DoaConfig, DoaEstimator
 from aim_mav.frontend.frames import frame_length, iter_frames
 from aim_mav.frontend.level import InputCheck, check_input, band_level_db, snr_db
-from aim_mav.records import BpfEstimate, DoaEstimate, Observation
+from aim_mav.records import BpfEstimate, DoaEstimate, EchoArrival, Observation
 
 __all__ = ["FrontEndConfig", "FrontEnd", "observe"]
 
@@ -117,8 +117,12 @@ class FrontEnd:
             level = band_level_db(x[chk.reference], self.fs, p_ref=self.p_ref)
             return Observation(t_s, self.array_id, None, None, level_db=level, snr_db=float("nan"), flags=flags)
         doa: DoaEstimate | None = None
+        echoes: tuple[EchoArrival, ...] = ()
         if chk.live.sum() >= 3:
-            doa = self.doa.estimate(self.doa.spectra(x, dc_free=True, bpf_hz=self.bpf.previous_hz), live=chk.live)
+            bpf_hz = self.bpf.previous_hz
+            doa = self.doa.estimate(self.doa.spectra(x, dc_free=True, bpf_hz=bpf_hz), live=chk.live)
+            if doa is not None:
+                echoes = self.doa.echo_arrivals(doa, live=chk.live, bpf_hz=bpf_hz)
         bpf: BpfEstimate = self.bpf.update(x[chk.reference])
         # level over the BPF frequency window (its spectrum is already there)
         level = band_level_db(None, self.fs, p_ref=self.p_ref, power=self.bpf.last_power, n_samples=self.bpf.last_n,
@@ -132,7 +136,7 @@ class FrontEnd:
             doa = DoaEstimate(doa.azimuth_rad, doa.elevation_rad, doa.quality * penalty, doa.sharpness, doa.residual_s)
         if penalty < 1.0 and np.isfinite(bpf.bpf_hz):
             bpf = BpfEstimate(bpf.bpf_hz, bpf.peaks_hz, bpf.peak_levels_db, bpf.quality * penalty)
-        return Observation(t_s, self.array_id, bpf, doa, level_db=level, snr_db=snr, flags=flags)
+        return Observation(t_s, self.array_id, bpf, doa, level_db=level, snr_db=snr, flags=flags, echoes=echoes)
 
 
 def observe(

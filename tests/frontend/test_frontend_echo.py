@@ -159,3 +159,34 @@ def test_the_spectra_pass_the_bpf_to_the_canceller_only_when_asked(rng):
     np.testing.assert_array_equal(spectra[False][0], spectra[False][1])   # off: the BPF is not used
     np.testing.assert_array_equal(spectra[False][0], spectra[True][0])    # on, no BPF yet: the same
     assert not np.allclose(spectra[True][0], spectra[True][1])            # on: another echo removed
+
+
+def _unit(az_deg: float, el_deg: float) -> np.ndarray:
+    az, el = np.radians(az_deg), np.radians(el_deg)
+    return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+
+
+def test_echo_arrivals_give_the_delay_and_direction_of_each_echo(rng):
+    """A drone 8 deg up, its ceiling echo 35 deg up from the same azimuth (491.3 samples
+    later, b 0.3) and a wall's from behind (251.7 samples, b 0.25), as plane waves over the
+    6-mic array, in rotor-like sound: each echo's delay at the centre comes back within 0.3
+    samples and its in-plane direction within 0.03 (the rotors' period, 146 samples, left
+    out: the BPF is given)."""
+    g = load_geometry("respeaker_6mic")
+    bpf = 328.0
+    s = _rotor_like(rng, bpf)
+    direct, ceiling, wall = _unit(60.0, 8.0), _unit(60.0, 35.0), _unit(200.0, 5.0)
+    paths = ((direct, 0.0, 1.0), (ceiling, 491.3, 0.3), (wall, 251.7, 0.25))
+    x = np.stack([sum(b * _delayed(s, lag - (u @ m) * FS / C) for u, lag, b in paths) for m in g.mics_m])
+    est = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=N)
+    doa = est.estimate(est.spectra(x, bpf_hz=bpf))
+    got = est.echo_arrivals(doa, bpf_hz=bpf)
+    assert len(got) == 2, got
+    for u, lag, _ in paths[1:]:
+        e = min(got, key=lambda a: abs(a.delay_s * FS - lag))
+        assert abs(e.delay_s * FS - lag) < 0.3, (lag, e)
+        np.testing.assert_allclose(e.unit_xy, u[:2], atol=0.03)
+        assert e.rms_s * FS < 0.5 and e.strength > 0.1
+    # without the canceller there are none
+    off = DoaEstimator(g, sample_rate_hz=FS, speed_of_sound_m_s=C, n_samples=N, config=DoaConfig(echo_cancel=0))
+    assert off.echo_arrivals(off.estimate(off.spectra(x, bpf_hz=bpf)), bpf_hz=bpf) == ()
