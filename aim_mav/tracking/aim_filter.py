@@ -38,6 +38,9 @@ spreading, ``L_k = L0_k - 20 log10 r_k``, with the unknown source level L0_k (ar
 drone loudness) a slowly wandering state. Level *changes* then carry range changes: the one
 radial cue a single array has besides the elevation (approaching from 13 m to 7 m is +5 dB).
 
+Echo delay (optional, with the mirror state): the path difference of the drone's ceiling
+image and the drone at a floor array, a range cue (:meth:`AimFilter.echo_delay_terms`).
+
 Linear pseudo-measurements: zero velocity (hover/yaw: ZUPT), zero vertical velocity
 (horizontal flight), zero horizontal velocity (vertical flight), telemetry altitude (z),
 distance from a predefined route (the two components normal to the nearest segment).
@@ -211,6 +214,24 @@ class AimFilter:
         self.mirror_init = True
         self._forget_sensitivity(i)
 
+    def init_mirror_from(self, z_m: float, dz_dx: np.ndarray, sigma_m: float) -> None:
+        """Start the mirror height at ``z_m``, a function of the state with gradient ``dz_dx``
+        [n] plus independent noise ``sigma_m``: its covariance with the state is
+        ``dz_dx^T P`` (a height computed from where the filter thinks the drone is moves
+        with that position, as a landmark's first sighting does in SLAM)."""
+        i = self.i_mirror
+        if i < 0:
+            return
+        g = np.asarray(dz_dx, dtype=float).copy()
+        g[i] = 0.0
+        row = g @ self.ekf.P
+        self.ekf.x[i, 0] = z_m
+        self.ekf.P[i, :] = row
+        self.ekf.P[:, i] = row
+        self.ekf.P[i, i] = float(row @ g) + sigma_m**2
+        self.mirror_init = True
+        self._forget_sensitivity(i)
+
     # ------------------------------------------------------------------ state
     @property
     def x(self) -> np.ndarray:
@@ -258,6 +279,20 @@ class AimFilter:
         """(z [2x1], h(x) [2x1], H [2x6], R [2x2]) of one bearing (see the module docstring)."""
         z, hx, h, rr, _ = self._point_bearing(centre_m, rotation, u_meas_array, dt_i_s, sigma_xy, _DIRECT, 0.0)
         return z, hx, h, rr
+
+    def echo_delay_terms(self, centre_m: np.ndarray) -> tuple[float, np.ndarray]:
+        """The ceiling echo's path difference at an array at ``centre_m``, ``|p' - a| - |p - a|``
+        with ``p' = M p + (0, 0, 2 z_m)`` the image in the mirror state's height, and its
+        Jacobian [1 x n] (position and mirror height; the echo left the drone a few ms before
+        the direct sound, a centimetre of flight: neglected). Needs the mirror state set."""
+        x = self.ekf.x[:, 0]
+        d = x[:3] - centre_m
+        di = np.array([d[0], d[1], 2.0 * x[self.i_mirror] - x[2] - centre_m[2]])
+        r, ri = float(np.linalg.norm(d)), float(np.linalg.norm(di))
+        h = np.zeros((1, self.n))
+        h[0, :3] = di / ri * _MIRROR - d / r
+        h[0, self.i_mirror] = 2.0 * di[2] / ri
+        return ri - r, h
 
     def image_bearing_terms(self, centre_m: np.ndarray, rotation: np.ndarray, u_meas_array: np.ndarray,
                             dt_i_s: float, sigma_xy: float, mirror_z_m: float | None = None

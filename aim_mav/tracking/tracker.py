@@ -302,6 +302,15 @@ class TrackerConfig:
     ceiling_max_mad_m: float = 0.3         # ... agreeing this well
     ceiling_sigma_scale: float = 1.5       # image bearing sigma_xy = this x the direct path's
     ceiling_init_sigma_m: float = 0.5      # the mirror-height state starts from the samples' median with this sigma
+    # the ceiling's echo delay as a range cue (Tracker._echo_update), for arrays facing up
+    ceiling_echo: bool = True
+    ceiling_echo_sigma_m: float = 0.1      # one window's path difference (image minus direct)
+    ceiling_echo_gate_m: float = 0.09      # gate: this or 3 sigma of the prediction, the wider
+    ceiling_echo_az_deg: float = 20.0      # the ceiling's echo: from the drone's azimuth within this,
+    ceiling_echo_rise: float = 0.08        # ... from higher up (|u_xy| shorter by this),
+    ceiling_echo_rms_s: float = 3.1e-5     # ... its microphones' delays a plane wave to this (1.5 samples)
+    ceiling_echo_max_mad_m: float = 0.1    # learn the height from echoes (as ceiling_min_samples) agreeing this well
+    ceiling_echo_init_sigma_m: float = 0.05  # ... its sigma beyond what the position's gives
     use_iqr: bool = True                   # IQR cleaning of the DoA (paper Sec. 5.2); False: raw DoA
     use_kalman: bool = True                # paper mode: Kalman fusion (Alg. 1); False: per-window coordinates
     # paper mode: Table 1's DoA stability over this trailing window (the paper gives none).
@@ -494,6 +503,7 @@ class Tracker:
             k == len(self._route) - 2 or _turn_cos(self._route[k:k + 3]) < math.cos(math.radians(30.0))
             for k in range(len(self._route) - 1)]
         self._ceil_samples: deque[float] = deque(maxlen=config.ceiling_samples)
+        self._echo_samples: deque[float] = deque(maxlen=config.ceiling_samples)
         self._seg_t = -math.inf           # when the route segment last advanced
         self._deaf_t0: float | None = None  # deaf on the route since (None: not deaf)
         self._dt = 0.05                     # the last window step (s)
@@ -1285,6 +1295,8 @@ class Tracker:
                     self._lev_res += cfg.hold_level_rate * (res - self._lev_res)
                 f.level(k_lev, st.pose.centre_m, ob.level_db - self._level_thrust_db(),
                         cfg.level_meas_sigma_db, cfg.gate_chi2)
+        if used_los and count and cfg.ceiling_echo and f.i_mirror >= 0:
+            self._echo_update(f, per)
         if count:
             if any_los_obs and not used_los:
                 self._rejects += 1
@@ -1547,6 +1559,88 @@ class Tracker:
         self._img_used = True
         self._img_t = self._t_last
         return True
+
+    def _ceiling_delays(self, st: _ArrayState, ob: Observation) -> list[float]:
+        """The delays (s) of the window's echoes that come from the ceiling: from the direct
+        sound's azimuth (``ceiling_echo_az_deg``), from higher up (``ceiling_echo_rise``) and
+        as a plane wave (``ceiling_echo_rms_s``). Only for an array facing up (the test reads
+        "higher" as a shorter in-plane part)."""
+        cfg = self.cfg
+        if ob.doa is None or not ob.echoes or st.pose.normal_site[2] < 0.99:
+            return []
+        u = ob.doa.unit_xyz
+        hd = math.hypot(float(u[0]), float(u[1]))
+        if hd < 1e-6:
+            return []
+        cos_max = math.cos(math.radians(cfg.ceiling_echo_az_deg))
+        out = []
+        for e in ob.echoes:
+            he = math.hypot(*e.unit_xy)
+            if (e.rms_s < cfg.ceiling_echo_rms_s and hd - he > cfg.ceiling_echo_rise
+                    and (e.unit_xy[0] * u[0] + e.unit_xy[1] * u[1]) > cos_max * he * hd):
+                out.append(e.delay_s)
+        return out
+
+    def _echo_update(self, f: AimFilter, per) -> None:
+        """The ceiling's echo delay as a range measurement, per LoS array facing up.
+
+        From a floor array a far drone's elevation carries little range (0.1 deg is 0.12 m
+        at 10 m); the delay of its ceiling echo, ``|p' - a| - |p - a|`` with p' the drone's
+        image at ``2 z_c - z``, changes by ~0.2 m per metre of range there. The delay also
+        moves with the ceiling's height z_c (x1.2 at 10 m: a height 0.1 m off is ~0.6 m of
+        range), so z_c is the mirror state, learnt: from the first echoes while the filter
+        knows its position (``ceiling_cal_sigma_m``; the median of ``ceiling_min_samples``
+        heights agreeing within ``ceiling_echo_max_mad_m``), then along with the position by
+        every update. One update per array and window, the ceiling echo nearest the
+        prediction, gated."""
+        cfg = self.cfg
+        for st, ob, u, sm, nlos in per:
+            if u is None or nlos:
+                continue
+            delays = self._ceiling_delays(st, ob)
+            if not delays:
+                continue
+            a = st.pose.centre_m
+            p = f.position
+            d = p - a
+            dist = float(np.linalg.norm(d))
+            if f.mirror_z is None:
+                self._echo_sample(f, p, a, d, dist, delays)
+                if f.mirror_z is None:
+                    continue
+            pred, h = f.echo_delay_terms(a)
+            meas = min((t * self.c for t in delays), key=lambda m: abs(m - pred))
+            r = np.array([[cfg.ceiling_echo_sigma_m ** 2]])
+            sd = math.sqrt(float(h[0] @ f.P @ h[0]) + r[0, 0])
+            if abs(meas - pred) > max(cfg.ceiling_echo_gate_m, 3.0 * sd):
+                continue
+            f.update_terms(np.array([[meas]]), np.array([[pred]]), h, r, gate_chi2=cfg.gate_chi2)
+
+    def _echo_sample(self, f: AimFilter, p: np.ndarray, a: np.ndarray, d: np.ndarray, dist: float,
+                     delays: list[float]) -> None:
+        """Heights of the ceiling from echo delays while the filter knows its position:
+        ``|p' - a| = c T + |p - a|`` gives ``2 z_c - z - a_z = sqrt((c T + |p - a|)^2 - r_h^2)``."""
+        cfg = self.cfg
+        if float(np.sqrt(max(np.trace(f.P[:3, :3]), 0.0) / 3.0)) > cfg.ceiling_cal_sigma_m:
+            return
+        rh2 = float(d[0] ** 2 + d[1] ** 2)
+        grad = None
+        for t in delays:
+            ri = t * self.c + dist
+            q = ri ** 2 - rh2
+            if q > 0.0:
+                self._echo_samples.append(0.5 * (math.sqrt(q) + float(p[2]) + float(a[2])))
+                # d z_c / d p at this sample (for the state's covariance with the position)
+                grad = np.zeros(f.n)
+                grad[:3] = (ri * d / dist - np.array([d[0], d[1], 0.0])) / (2.0 * math.sqrt(q))
+                grad[2] += 0.5
+        if grad is not None and len(self._echo_samples) >= cfg.ceiling_min_samples:
+            h = np.asarray(self._echo_samples)
+            med = float(np.median(h))
+            if float(np.median(np.abs(h - med))) < cfg.ceiling_echo_max_mad_m:
+                f.init_mirror_from(med, grad, cfg.ceiling_echo_init_sigma_m)
+                if self._alt is not None and self._alt.mirror_z is None:
+                    self._alt.init_mirror(med, float(np.sqrt(f.P[f.i_mirror, f.i_mirror])))
 
     def _weak_push(self, st: _ArrayState, t_h: float, ob: Observation) -> None:
         """Keep the azimuth of a DoA below the quality floor (the newest ``weak_window_s``)."""

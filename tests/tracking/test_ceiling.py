@@ -18,7 +18,8 @@ import dataclasses
 
 import numpy as np
 
-from aim_mav.records import DoaEstimate
+from aim_mav.config import load_drone
+from aim_mav.records import DoaEstimate, Observation
 from aim_mav.tracking import Aids
 from aim_mav.tracking.aim_filter import AimFilter
 from tests.tracking.synth import emission_point, one_array_run, placement, square_flight, track_errors
@@ -109,3 +110,65 @@ def test_image_bearing_jacobian_of_the_mirror_state():
     assert np.allclose(h[:, f.i_mirror], (hx2 - hx)[:, 0] / 1e-6, atol=1e-5)
     # the state form equals the fixed-height form at the same height
     assert np.allclose(hx, f.image_bearing_terms(c, rot, np.zeros(3), 0.0, 0.01, CEILING_M)[1])
+
+
+def test_echo_delay_jacobian_matches_finite_differences():
+    c = np.array([1.0, -2.0, 0.05])
+    x0 = np.array([9.0, 6.0, 1.4, 0.7, -0.4, 0.1])
+    f = AimFilter(x0, np.eye(6), 0.0, mirror=True)
+    f.init_mirror(CEILING_M, 0.3)
+    pred, h = f.echo_delay_terms(c)
+    image = x0[:3] * np.array([1.0, 1.0, -1.0]) + np.array([0.0, 0.0, 2 * CEILING_M])
+    assert abs(pred - (np.linalg.norm(image - c) - np.linalg.norm(x0[:3] - c))) < 1e-12
+    num = np.zeros(f.n)
+    for k in range(f.n):
+        for s in (1, -1):
+            g = f.copy()
+            g.ekf.x[k, 0] += s * 1e-6
+            num[k] += s * g.echo_delay_terms(c)[0] / 2e-6
+    assert np.allclose(h[0], num, atol=1e-6) and h[0, 3:6].tolist() == [0.0, 0.0, 0.0]
+
+
+def test_only_the_ceilings_echo_counts():
+    """The ceiling's echo comes from the drone's azimuth and from higher up, as a plane wave;
+    a wall's (another azimuth), one from the drone's own height, a scattered one, and any
+    echo at an array not facing up are left out."""
+    from aim_mav.records import EchoArrival
+    from aim_mav.tracking import Tracker
+
+    def delays(yaw_pitch, *echoes):
+        arr = placement("a1", (0.0, 0.0, 0.05))
+        if yaw_pitch:
+            arr = dataclasses.replace(arr, pitch_deg=30.0)
+        trk = Tracker([arr], load_drone("dji_mini2"), speed_of_sound_m_s=343.0)
+        doa = DoaEstimate(azimuth_rad=np.radians(40.0), elevation_rad=np.radians(8.0), quality=0.9)
+        ob = Observation(1.0, "a1", None, doa, echoes=tuple(echoes))
+        return trk._ceiling_delays(trk.arrays["a1"], ob)
+
+    u = np.array([np.cos(np.radians(40.0)), np.sin(np.radians(40.0))])
+    ceiling = EchoArrival(0.009, tuple(0.85 * u), 1e-5, 0.2)
+    assert delays(False, ceiling) == [0.009]
+    wall = EchoArrival(0.004, tuple(-0.95 * u), 1e-5, 0.2)
+    level = EchoArrival(0.005, tuple(0.97 * u), 1e-5, 0.2)
+    scattered = EchoArrival(0.007, tuple(0.85 * u), 1e-4, 0.2)
+    assert delays(False, wall, level, scattered, ceiling) == [0.009]
+    assert delays(True, ceiling) == []
+
+
+def test_the_ceiling_echo_gives_the_range_on_a_render(tmp_path):
+    """The REAL front end on a rendered flight (the first 30 s of the turn flight, 18 m hall,
+    5 m ceiling, no take-off point): the ceiling's echo delay, with the height learnt near the
+    array, holds the range out to 11 m. Measured: mean error 0.19 m with, 0.35 m without,
+    height 5.01 m (seed 4); seed 5: 0.16 / 0.28 m, 5.00 m."""
+    from tests.tracking.test_real_render import _clip, _run
+    from aim_mav.eval.metrics import position_errors_m
+
+    rec, drone, windows, truth = _clip("turn_while_moving", 30.0, 4, tmp_path)
+    err, mirror = {}, {}
+    for on in (True, False):
+        trk, ests, _ = _run(rec, drone, windows, ceiling_echo=on)
+        t = np.array([e.t_s for e in ests])
+        err[on] = position_errors_m(t, np.array([e.position_m for e in ests]), truth).mean()
+        mirror[on] = trk._filter.mirror_z
+    assert mirror[True] is not None and abs(mirror[True] - 5.0) < 0.1, mirror
+    assert err[True] < 0.3 and err[True] < 0.75 * err[False], err
