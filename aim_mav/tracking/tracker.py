@@ -65,6 +65,9 @@ observations in five ways the default mode now handles, each measured on tuning 
   and the progress along it (not from the short-biased estimate), the track is held between
   the segment's ends, and deaf stretches coast along the segment at the legs' cruise speed,
   braking into a waypoint where the route turns (:meth:`Tracker._route_dr_speed`);
+* far from a floor array the elevation carries little range; the delay of the ceiling's
+  echo behind the direct sound does (:meth:`Tracker._echo_update`, the height the same
+  mirror state as below, learnt from the echoes while the position is sure);
 * behind an obstacle a floor array often hears the drone only via the ceiling (same
   azimuth, elevation of the image at 2 z_c - z): the ceiling height is learned online
   (median of samples while the position is known, then a filter state) and such DoAs become
