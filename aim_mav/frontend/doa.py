@@ -660,11 +660,14 @@ class DoaEstimator:
         out = []
         for e in range(k):
             lag = lags[:, e]
-            ok = on & (np.abs(lag - np.median(lag[on])) < _ECHO_SPREAD)
+            heard = sorted(lag[on].tolist())     # (a handful of microphones: no np.median)
+            mid = len(heard) // 2
+            med = heard[mid] if len(heard) % 2 else 0.5 * (heard[mid - 1] + heard[mid])
+            ok = on & (np.abs(lag - med) < _ECHO_SPREAD)
             if ok.sum() < 4:
                 continue
             a = self._echo_design[ok]
-            sol, *_ = np.linalg.lstsq(a, lag[ok], rcond=None)
+            sol = np.linalg.solve(a.T @ a, a.T @ lag[ok])   # least squares, 3 unknowns
             rms = math.sqrt(float(np.mean(np.square(a @ sol - lag[ok]))))
             out.append(EchoArrival(float(sol[0]) / self.fs, (float(u[0] + sol[1]), float(u[1] + sol[2])),
                                    rms / self.fs, float(np.mean(rhos[ok, e]))))
