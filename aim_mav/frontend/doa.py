@@ -545,6 +545,7 @@ class DoaEstimator:
         # an echo's delay at microphone m (samples): T0 - (w . r_m) fs / c, w the in-plane
         # difference of its arrival direction and the direct sound's (echo_arrivals)
         self._echo_design = np.column_stack([np.ones(len(mics)), -mics[:, :2] * self.fs / self.c])
+        self._echo_pinv = np.linalg.pinv(self._echo_design)   # (every microphone in: the usual case)
         self._echo_fresh = False   # the canceller saw the frame of the last spectra()
         pad = 2 * int(np.ceil(self.max_lag.max())) + 4
         self.n_fft = _fft_length(max(config.fft_oversample, 1) * self.n_samples + pad)
@@ -655,22 +656,31 @@ class DoaEstimator:
         if peaks is None:
             return ()
         lags, rhos = peaks
-        on = np.ones(lags.shape[0], bool) if live is None else np.asarray(live, bool)
-        u = doa.unit_xyz
+        heard_m = [True] * lags.shape[0] if live is None else [bool(h) for h in live]
+        ce = math.cos(doa.elevation_rad)
+        ux, uy = ce * math.cos(doa.azimuth_rad), ce * math.sin(doa.azimuth_rad)
         out = []
-        for e in range(k):
-            lag = lags[:, e]
-            heard = sorted(lag[on].tolist())     # (a handful of microphones: no np.median)
+        # (a handful of microphones: Python lists and one small matrix product per echo beat
+        # numpy's per-call overhead of median, lstsq and solve)
+        for lag, rho in zip(lags.T.tolist(), rhos.T.tolist()):
+            heard = sorted(v for v, h in zip(lag, heard_m) if h)
             mid = len(heard) // 2
             med = heard[mid] if len(heard) % 2 else 0.5 * (heard[mid - 1] + heard[mid])
-            ok = on & (np.abs(lag - med) < _ECHO_SPREAD)
-            if ok.sum() < 4:
+            ok = [h and abs(v - med) < _ECHO_SPREAD for v, h in zip(lag, heard_m)]
+            n_ok = sum(ok)
+            if n_ok < 4:
                 continue
-            a = self._echo_design[ok]
-            sol = np.linalg.solve(a.T @ a, a.T @ lag[ok])   # least squares, 3 unknowns
-            rms = math.sqrt(float(np.mean(np.square(a @ sol - lag[ok]))))
-            out.append(EchoArrival(float(sol[0]) / self.fs, (float(u[0] + sol[1]), float(u[1] + sol[2])),
-                                   rms / self.fs, float(np.mean(rhos[ok, e]))))
+            y = np.array([v for v, o in zip(lag, ok) if o])
+            if n_ok == len(lag):
+                sol = self._echo_pinv @ y
+                a = self._echo_design
+            else:
+                a = self._echo_design[np.array(ok)]
+                sol = np.linalg.lstsq(a, y, rcond=None)[0]
+            res = a @ sol - y
+            out.append(EchoArrival(float(sol[0]) / self.fs, (ux + float(sol[1]), uy + float(sol[2])),
+                                   math.sqrt(float(res @ res) / n_ok) / self.fs,
+                                   sum(r for r, o in zip(rho, ok) if o) / n_ok))
         return tuple(out)
 
     def estimate(self, spec: np.ndarray, *, live: np.ndarray | None = None) -> DoaEstimate | None:
