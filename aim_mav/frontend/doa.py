@@ -301,7 +301,7 @@ def gcc_phat(
 
 
 # echo_arrivals: the microphones' delays of one echo lie within this many samples of their
-# median (6-mic ReSpeaker: +-4.5 samples per unit of direction difference; measured with 16
+# median (6-mic ReSpeaker: +-6.5 samples per unit of direction difference; measured with 16
 # on the turn tuning renders)
 _ECHO_SPREAD = 16.0
 
@@ -462,7 +462,6 @@ class EchoCanceller:
             spec[:, h] = 0.0
             return sfft.irfft(spec[:, : h + 1], 2 * h, axis=-1)[:, : n // 2]
         return sfft.irfft(spec, self.nf, axis=-1)[:, :n]
-
 
     def _peaks(self, seg: np.ndarray, r0: np.ndarray, n_peaks: int,
                period_samples: float | None) -> tuple[np.ndarray, np.ndarray]:
@@ -664,6 +663,8 @@ class DoaEstimator:
         # numpy's per-call overhead of median, lstsq and solve)
         for lag, rho in zip(lags.T.tolist(), rhos.T.tolist()):
             heard = sorted(v for v, h in zip(lag, heard_m) if h)
+            if len(heard) < 4:
+                continue
             mid = len(heard) // 2
             med = heard[mid] if len(heard) % 2 else 0.5 * (heard[mid - 1] + heard[mid])
             ok = [h and abs(v - med) < _ECHO_SPREAD for v, h in zip(lag, heard_m)]

@@ -285,6 +285,8 @@ class AimFilter:
         with ``p' = M p + (0, 0, 2 z_m)`` the image in the mirror state's height, and its
         Jacobian [1 x n] (position and mirror height; the echo left the drone a few ms before
         the direct sound, a centimetre of flight: neglected). Needs the mirror state set."""
+        if not self.mirror_init:
+            raise ValueError("echo_delay_terms: the mirror height is not set")
         x = self.ekf.x[:, 0]
         d = x[:3] - centre_m
         di = np.array([d[0], d[1], 2.0 * x[self.i_mirror] - x[2] - centre_m[2]])

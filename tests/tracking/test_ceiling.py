@@ -157,8 +157,8 @@ def test_only_the_ceilings_echo_counts():
 
 def test_the_ceiling_echo_gives_the_range_on_a_render(tmp_path):
     """The REAL front end on a rendered flight (the first 30 s of the turn flight, 18 m hall,
-    5 m ceiling, no take-off point): the ceiling's echo delay, with the height learnt near the
-    array, holds the range out to 11 m. Measured: mean error 0.19 m with, 0.35 m without,
+    5 m ceiling, no take-off point): the ceiling's echo delay, with the height learnt in
+    flight, holds the range. Measured: mean error 0.19 m with, 0.35 m without,
     height 5.01 m (seed 4); seed 5: 0.16 / 0.28 m, 5.00 m."""
     from tests.tracking.test_real_render import _clip, _run
     from aim_mav.eval.metrics import position_errors_m
