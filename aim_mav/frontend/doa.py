@@ -627,11 +627,15 @@ class DoaEstimator:
         x = frame if dc_free else frame - frame.mean(axis=1, keepdims=True)
         self._echo_fresh = self.echo is not None and x.shape[1] == self.n_samples
         if self._echo_fresh:
-            period = self.fs / bpf_hz if self.config.echo_skip_bpf and bpf_hz is not None and bpf_hz > 0 else None
+            period = self._period(bpf_hz) if self.config.echo_skip_bpf else None
             x = self.echo(x, half_rate=self._decimate, period_samples=period)
             if 2 * x.shape[1] == self.n_samples:  # at half the rate: the same bins, half the work
                 return sfft.rfft(x * self.window_half, self.n_fft // 2, axis=-1)[:, self.bins]
         return sfft.rfft(x.astype(np.float32, copy=False) * self.window, self.n_fft, axis=-1)[:, self.bins]
+
+    def _period(self, bpf_hz: float | None) -> float | None:
+        """The rotors' period in samples, fs / BPF (None without a BPF)."""
+        return self.fs / bpf_hz if bpf_hz is not None and bpf_hz > 0 else None
 
     def echo_arrivals(self, doa: DoaEstimate, *, live: np.ndarray | None = None,
                       bpf_hz: float | None = None) -> tuple[EchoArrival, ...]:
@@ -650,14 +654,12 @@ class DoaEstimator:
         k = self.config.echo_arrivals
         if k <= 0 or not self._echo_fresh:
             return ()
-        period = self.fs / bpf_hz if bpf_hz is not None and bpf_hz > 0 else None
-        peaks = self.echo.last_peaks(k, int(round(self.config.echo_arrival_lag_s * self.fs)), period)
+        peaks = self.echo.last_peaks(k, int(round(self.config.echo_arrival_lag_s * self.fs)), self._period(bpf_hz))
         if peaks is None:
             return ()
         lags, rhos = peaks
         heard_m = [True] * lags.shape[0] if live is None else [bool(h) for h in live]
-        ce = math.cos(doa.elevation_rad)
-        ux, uy = ce * math.cos(doa.azimuth_rad), ce * math.sin(doa.azimuth_rad)
+        ux, uy = doa.unit_xyz[:2].tolist()
         out = []
         # (a handful of microphones: Python lists and one small matrix product per echo beat
         # numpy's per-call overhead of median, lstsq and solve)

@@ -1524,7 +1524,7 @@ class Tracker:
         if not cfg.ceiling_model or f.mirror_z is not None:
             return
         p = f.position
-        if float(np.sqrt(max(np.trace(f.P[:3, :3]), 0.0) / 3.0)) > cfg.ceiling_cal_sigma_m:
+        if not self._position_sure(f):
             return
         us = st.pose.to_site(u)
         d = p - st.pose.centre_m
@@ -1540,13 +1540,25 @@ class Tracker:
         if not (zc > float(p[2]) + 0.3 and zc > float(st.pose.centre_m[2]) + 1.0 and zc < 50.0):
             return
         self._ceil_samples.append(zc)
-        if len(self._ceil_samples) >= cfg.ceiling_min_samples:
-            a = np.asarray(self._ceil_samples)
-            med = float(np.median(a))
-            if float(np.median(np.abs(a - med))) < cfg.ceiling_max_mad_m:  # (f has no mirror yet: see above)
-                f.init_mirror(med, cfg.ceiling_init_sigma_m)
-                if self._alt is not None and self._alt.mirror_z is None:
-                    self._alt.init_mirror(med, cfg.ceiling_init_sigma_m)
+        med = self._settled_median(self._ceil_samples, cfg.ceiling_max_mad_m)
+        if med is not None:  # (f has no mirror yet: see above)
+            f.init_mirror(med, cfg.ceiling_init_sigma_m)
+            if self._alt is not None and self._alt.mirror_z is None:
+                self._alt.init_mirror(med, cfg.ceiling_init_sigma_m)
+
+    def _position_sure(self, f: AimFilter) -> bool:
+        """The filter knows its position well enough to learn the ceiling's height from it
+        (rms sigma per axis within ``ceiling_cal_sigma_m``)."""
+        return float(np.sqrt(max(np.trace(f.P[:3, :3]), 0.0) / 3.0)) <= self.cfg.ceiling_cal_sigma_m
+
+    def _settled_median(self, samples: deque[float], max_mad_m: float) -> float | None:
+        """The median of the newest height samples once ``ceiling_min_samples`` of them agree
+        (median absolute deviation below ``max_mad_m``), else None."""
+        if len(samples) < self.cfg.ceiling_min_samples:
+            return None
+        a = np.asarray(samples)
+        med = float(np.median(a))
+        return med if float(np.median(np.abs(a - med))) < max_mad_m else None
 
     def _ceiling_update(self, f: AimFilter, st: _ArrayState, u: np.ndarray, quality: float, dt_i: float) -> bool:
         """A full bearing update on the ceiling image of the filter's position (gated), once
@@ -1624,7 +1636,7 @@ class Tracker:
         """Heights of the ceiling from echo delays while the filter knows its position:
         ``|p' - a| = c T + |p - a|`` gives ``2 z_c - z - a_z = sqrt((c T + |p - a|)^2 - r_h^2)``."""
         cfg = self.cfg
-        if float(np.sqrt(max(np.trace(f.P[:3, :3]), 0.0) / 3.0)) > cfg.ceiling_cal_sigma_m:
+        if not self._position_sure(f):
             return
         rh2 = float(d[0] ** 2 + d[1] ** 2)
         grad = None
@@ -1637,13 +1649,11 @@ class Tracker:
                 grad = np.zeros(f.n)
                 grad[:3] = (ri * d / dist - np.array([d[0], d[1], 0.0])) / (2.0 * math.sqrt(q))
                 grad[2] += 0.5
-        if grad is not None and len(self._echo_samples) >= cfg.ceiling_min_samples:
-            h = np.asarray(self._echo_samples)
-            med = float(np.median(h))
-            if float(np.median(np.abs(h - med))) < cfg.ceiling_echo_max_mad_m:
-                f.init_mirror_from(med, grad, cfg.ceiling_echo_init_sigma_m)
-                if self._alt is not None and self._alt.mirror_z is None:
-                    self._alt.init_mirror(med, float(np.sqrt(f.P[f.i_mirror, f.i_mirror])))
+        med = self._settled_median(self._echo_samples, cfg.ceiling_echo_max_mad_m) if grad is not None else None
+        if med is not None:
+            f.init_mirror_from(med, grad, cfg.ceiling_echo_init_sigma_m)
+            if self._alt is not None and self._alt.mirror_z is None:
+                self._alt.init_mirror(med, float(np.sqrt(f.P[f.i_mirror, f.i_mirror])))
 
     def _weak_push(self, st: _ArrayState, t_h: float, ob: Observation) -> None:
         """Keep the azimuth of a DoA below the quality floor (the newest ``weak_window_s``)."""
