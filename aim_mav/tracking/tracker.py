@@ -308,7 +308,7 @@ class TrackerConfig:
     # the ceiling's echo delay as a range cue (Tracker._echo_update), for arrays facing up
     ceiling_echo: bool = True
     ceiling_echo_sigma_m: float = 0.1      # one window's path difference (image minus direct)
-    ceiling_echo_gate_m: float = 0.09      # gate: this or 3 sigma of the prediction, the wider
+    ceiling_echo_gate_chi2: float = 9.0    # innovation gate (1 dof: 3 sigma)
     ceiling_echo_az_deg: float = 20.0      # the ceiling's echo: from the drone's azimuth within this,
     ceiling_echo_rise: float = 0.08        # ... from higher up (|u_xy| shorter by this),
     ceiling_echo_rms_s: float = 3.1e-5     # ... its microphones' delays a plane wave to this (1.5 samples)
@@ -1615,29 +1615,25 @@ class Tracker:
             delays = self._ceiling_delays(st, ob)
             if not delays:
                 continue
-            a = st.pose.centre_m
-            p = f.position
-            d = p - a
-            dist = float(np.linalg.norm(d))
             if f.mirror_z is None:
-                self._echo_sample(f, p, a, d, dist, delays)
+                self._echo_sample(f, st.pose.centre_m, delays)
                 if f.mirror_z is None:
                     continue
-            pred, h = f.echo_delay_terms(a)
+            pred, h = f.echo_delay_terms(st.pose.centre_m)
             meas = min((t * self.c for t in delays), key=lambda m: abs(m - pred))
-            r = np.array([[cfg.ceiling_echo_sigma_m ** 2]])
-            sd = math.sqrt(float(h[0] @ f.P @ h[0]) + r[0, 0])
-            if abs(meas - pred) > max(cfg.ceiling_echo_gate_m, 3.0 * sd):
-                continue
-            f.update_terms(np.array([[meas]]), np.array([[pred]]), h, r, gate_chi2=cfg.gate_chi2)
+            f.update_terms(np.array([[meas]]), np.array([[pred]]), h, np.array([[cfg.ceiling_echo_sigma_m ** 2]]),
+                           gate_chi2=cfg.ceiling_echo_gate_chi2)
 
-    def _echo_sample(self, f: AimFilter, p: np.ndarray, a: np.ndarray, d: np.ndarray, dist: float,
-                     delays: list[float]) -> None:
-        """Heights of the ceiling from echo delays while the filter knows its position:
-        ``|p' - a| = c T + |p - a|`` gives ``2 z_c - z - a_z = sqrt((c T + |p - a|)^2 - r_h^2)``."""
+    def _echo_sample(self, f: AimFilter, a: np.ndarray, delays: list[float]) -> None:
+        """Heights of the ceiling from echo delays at the array at ``a`` while the filter knows
+        its position: ``|p' - a| = c T + |p - a|`` gives
+        ``2 z_c - z - a_z = sqrt((c T + |p - a|)^2 - r_h^2)``."""
         cfg = self.cfg
         if not self._position_sure(f):
             return
+        p = f.position
+        d = p - a
+        dist = float(np.linalg.norm(d))
         rh2 = float(d[0] ** 2 + d[1] ** 2)
         grad = None
         for t in delays:
